@@ -11,7 +11,7 @@ use flutter_analysis::report::field::{FieldPlot, ValueRange};
 use flutter_analysis::report::svg::{Figure, Marker, Plot, Series};
 use flutter_engine::aero::strip::pk::{pk_flutter, PkFlutterOutcome};
 use flutter_engine::aero::strip::{strip_centres_m, SectionCorrection};
-use flutter_engine::aero::tsd::{Solver, WingPoint};
+use flutter_engine::aero::tsd::{upper_shock_position, Solver, WingPoint};
 use flutter_engine::aeroelastic::tsd::{
     prepared_solver, solver_config, static_aeroelastic, CoupledRun, WingModes,
     DYNAMIC_SUBITERATIONS,
@@ -427,6 +427,8 @@ struct Snap {
     cp_upper: Vec<f64>,
     dcp: Vec<f64>,
     deflection_m: Vec<f64>,
+    /// Upper-surface shock position x/c per spanwise wing station (None: no shock).
+    shocks: Vec<Option<f64>>,
 }
 
 /// Collects the samples and, every `every` steps, the surface pressures.
@@ -435,6 +437,14 @@ struct SnapSink {
     every: Option<u64>,
     snaps: Vec<Snap>,
     points: Vec<WingPoint>,
+    /// Critical pressure coefficient of the flow model (last snapshot's).
+    sonic_cp: f64,
+}
+
+/// Wing points per chordwise row (the points are stored row by row from the root).
+fn chordwise_points(pts: &[WingPoint]) -> usize {
+    pts.first()
+        .map_or(0, |p0| pts.iter().take_while(|p| p.eta == p0.eta).count())
 }
 
 impl Sink for SnapSink {
@@ -448,13 +458,25 @@ impl Sink for SnapSink {
         if self.points.is_empty() {
             self.points = s.points.to_vec();
         }
+        let nxw = chordwise_points(s.points);
+        let shocks = if nxw == 0 {
+            Vec::new()
+        } else {
+            let xi: Vec<f64> = s.points[..nxw].iter().map(|p| p.xi).collect();
+            s.cp_upper
+                .chunks(nxw)
+                .map(|row| upper_shock_position(row, &xi, s.sonic_cp))
+                .collect()
+        };
         self.snaps.push(Snap {
             step: s.step,
             t_s: s.t_s,
             cp_upper: s.cp_upper.to_vec(),
             dcp: s.dcp.to_vec(),
             deflection_m: s.deflection_m.to_vec(),
+            shocks,
         });
+        self.sonic_cp = s.sonic_cp;
         ControlFlow::Continue(())
     }
 }
@@ -514,6 +536,7 @@ fn run_with_snaps(
         every: (every > 0).then_some(every),
         snaps: Vec::new(),
         points: Vec::new(),
+        sonic_cp: f64::NAN,
     };
     let outcome = match run_point_with(case, model, spec, &ctx, &mut sink) {
         Ok(_) => RunOutcome::Completed,
@@ -608,6 +631,7 @@ fn history_command(a: &HistoryArgs) -> Result<()> {
         )?;
         if !sink.snaps.is_empty() {
             write_snapshots(&a.out, &a.tag, &case, &rec, &sink)?;
+            write_shock_motion(&a.out, &a.tag, &sink)?;
         }
         runs.push((rec, fit));
     }
@@ -733,6 +757,15 @@ fn write_snapshots(
                     .markers(Marker::Circle),
             );
         }
+        if sink.sonic_cp.is_finite() {
+            p = p.series(
+                Series::line(
+                    format!("sonic, -Cp* = {:.3}", -sink.sonic_cp),
+                    vec![(0.0, -sink.sonic_cp), (1.0, -sink.sonic_cp)],
+                )
+                .color("#7f7f7f"),
+            );
+        }
         plots.push(p);
     }
     let fig = Figure::grid(2, 2, plots)?
@@ -773,6 +806,68 @@ fn write_snapshots(
             &format!("{tag}-dcp-{which}.svg"),
             &plot.to_svg(560, 640),
         )?;
+    }
+    Ok(())
+}
+
+/// The shock's motion: `{tag}-shocks.csv` (per snapshot: step, time, tip deflection and
+/// the upper-surface shock x/c of every spanwise station, empty where there is none)
+/// and, on stderr, per station the range of the shock position over the record's last
+/// two cycles of tip motion (the growing oscillation's largest excursions).
+fn write_shock_motion(out: &Path, tag: &str, sink: &SnapSink) -> Result<()> {
+    let pts = &sink.points;
+    let nxw = chordwise_points(pts);
+    if nxw == 0 || sink.snaps.is_empty() {
+        return Ok(());
+    }
+    let nyw = pts.len() / nxw;
+    let tip = |s: &Snap| s.deflection_m[(nyw - 1) * nxw..].iter().sum::<f64>() / nxw as f64;
+    let mut csv = String::from("step,t_s,tip_deflection_m");
+    for j in 0..nyw {
+        let _ = write!(csv, ",shock_xc_y{:.3}m", pts[j * nxw].y_m);
+    }
+    csv.push('\n');
+    for s in &sink.snaps {
+        let _ = write!(csv, "{},{},{}", s.step, s.t_s, tip(s));
+        for x in &s.shocks {
+            match x {
+                Some(x) => {
+                    let _ = write!(csv, ",{x}");
+                }
+                None => csv.push(','),
+            }
+        }
+        csv.push('\n');
+    }
+    write_file(out, &format!("{tag}-shocks.csv"), &csv)?;
+    // The last two cycles: from the fourth-last sign change of the tip velocity.
+    let w: Vec<f64> = sink.snaps.iter().map(tip).collect();
+    let turns: Vec<usize> = (1..w.len().saturating_sub(1))
+        .filter(|&k| (w[k] - w[k - 1]) * (w[k + 1] - w[k]) <= 0.0)
+        .collect();
+    let from = turns.len().checked_sub(4).map_or(0, |i| turns[i]);
+    eprintln!(
+        "  shock x/c on the upper surface, last two cycles (t >= {:.3} s), sonic -Cp* = {:.4}:",
+        sink.snaps[from].t_s, -sink.sonic_cp
+    );
+    for j in 0..nyw {
+        let xs: Vec<f64> = sink.snaps[from..]
+            .iter()
+            .filter_map(|s| s.shocks.get(j).copied().flatten())
+            .collect();
+        let n = sink.snaps.len() - from;
+        if xs.is_empty() {
+            eprintln!("    y = {:6.3} m: no shock", pts[j * nxw].y_m);
+            continue;
+        }
+        let lo = xs.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        eprintln!(
+            "    y = {:6.3} m: x/c {lo:.3} .. {hi:.3} (travel {:.3} c), shock in {} of {n} snapshots",
+            pts[j * nxw].y_m,
+            hi - lo,
+            xs.len()
+        );
     }
     Ok(())
 }

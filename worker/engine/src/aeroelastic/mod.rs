@@ -66,6 +66,9 @@ pub struct SurfaceSnapshot<'a> {
     pub dcp: &'a [f64],
     /// Elastic deflection sum_i phi_i q_i, m, positive up.
     pub deflection_m: &'a [f64],
+    /// Critical (sonic) pressure coefficient Cp* of the flow model: the surface flow is
+    /// locally supersonic where Cp < Cp*.
+    pub sonic_cp: f64,
 }
 
 impl<F: FnMut(&Sample<'_>) -> ControlFlow<()>> Sink for F {

@@ -485,6 +485,7 @@ pub(crate) fn run(
                     cp_lower: &loads.cp_lower,
                     dcp: &loads.dcp,
                     deflection_m: &defl,
+                    sonic_cp: run.solver().sonic_cp(),
                 };
                 if emit.surface(&snap) == ControlFlow::Break(()) {
                     return Ok(RunEnd::Cancelled { step: n });

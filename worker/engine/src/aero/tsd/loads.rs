@@ -153,48 +153,15 @@ impl Solver {
     }
 
     /// Upper-surface shock position (chord fraction x/c) per spanwise wing station, or
-    /// None: the aft-most rise of Cp between neighbouring wing points where the flow
-    /// goes from supersonic (Cp < Cp* within the two points ahead) to subsonic (Cp > Cp*
-    /// within the two points behind), i.e. the shock ending the supersonic region. Position: where Cp crosses Cp* in that
-    /// compression, linear between the wing points (the captured shock is 1-2 cells
-    /// wide; a face position would move in whole cells between meshes).
+    /// None; see [`upper_shock_position`].
     pub fn upper_shock_positions(&self, loads: &Loads) -> Vec<Option<f64>> {
         let g = &self.grid;
         let (nxw, nyw) = (g.nx_wing(), g.ny_wing());
+        let xi = &g.xi.nodes[g.i_le..g.i_le + nxw];
         let cps = self.sonic_cp();
-        let mut out = Vec::with_capacity(nyw);
-        for j in 0..nyw {
-            let cp = &loads.cp_upper[j * nxw..(j + 1) * nxw];
-            let mut best: Option<(f64, usize)> = None;
-            for p in 1..nxw {
-                let ahead = cp[p.saturating_sub(2)..p]
-                    .iter()
-                    .cloned()
-                    .fold(f64::INFINITY, f64::min);
-                let behind = cp[p..(p + 2).min(nxw)]
-                    .iter()
-                    .cloned()
-                    .fold(f64::NEG_INFINITY, f64::max);
-                let rise = cp[p] - cp[p - 1];
-                // The aft-most such compression: the shock ending the supersonic region
-                // (a leading-edge suction spike can give a larger rise further ahead).
-                if ahead < cps && behind > cps && rise > 0.0 {
-                    best = Some((rise, p));
-                }
-            }
-            out.push(best.map(|(_, p)| {
-                // Sub-cell position: where Cp crosses Cp* (linear between the
-                // points) in the compression around that rise.
-                let lo = p.saturating_sub(2);
-                let hi = (p + 1).min(nxw - 1);
-                let xi = |q: usize| g.xi.nodes[g.i_le + q];
-                (lo..hi)
-                    .find(|&q| cp[q] < cps && cp[q + 1] >= cps)
-                    .map(|q| xi(q) + (cps - cp[q]) / (cp[q + 1] - cp[q]) * (xi(q + 1) - xi(q)))
-                    .unwrap_or(0.5 * (xi(p - 1) + xi(p)))
-            }));
-        }
-        out
+        (0..nyw)
+            .map(|j| upper_shock_position(&loads.cp_upper[j * nxw..(j + 1) * nxw], xi, cps))
+            .collect()
     }
 
     /// All pressures and loads.
@@ -245,5 +212,77 @@ impl Solver {
             }
         }
         (w, s)
+    }
+}
+
+/// Upper-surface shock position (chord fraction x/c) of one spanwise wing station, or
+/// None. `cp_upper` and `xi` (chord fractions, increasing) are the station's wing points
+/// from the leading edge aft; `sonic_cp` is the critical pressure coefficient Cp*.
+///
+/// The shock is the aft-most rise of Cp between neighbouring wing points where the flow
+/// goes from supersonic (Cp < Cp* within the two points ahead) to subsonic (Cp > Cp*
+/// within the two points behind), i.e. the shock ending the supersonic region. Position:
+/// where Cp crosses Cp* in that compression, linear between the wing points (the
+/// captured shock is 1-2 cells wide; a face position would move in whole cells between
+/// meshes). Inputs of unequal length give None.
+pub fn upper_shock_position(cp_upper: &[f64], xi: &[f64], sonic_cp: f64) -> Option<f64> {
+    let nxw = cp_upper.len();
+    if nxw < 2 || xi.len() != nxw {
+        return None;
+    }
+    let cp = cp_upper;
+    let mut best: Option<usize> = None;
+    for p in 1..nxw {
+        let ahead = cp[p.saturating_sub(2)..p]
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let behind = cp[p..(p + 2).min(nxw)]
+            .iter()
+            .cloned()
+            .fold(f64::NEG_INFINITY, f64::max);
+        // The aft-most such compression: the shock ending the supersonic region (a
+        // leading-edge suction spike can give a larger rise further ahead).
+        if ahead < sonic_cp && behind > sonic_cp && cp[p] > cp[p - 1] {
+            best = Some(p);
+        }
+    }
+    best.map(|p| {
+        // Sub-cell position: where Cp crosses Cp* (linear between the points) in the
+        // compression around that rise.
+        let lo = p.saturating_sub(2);
+        let hi = (p + 1).min(nxw - 1);
+        (lo..hi)
+            .find(|&q| cp[q] < sonic_cp && cp[q + 1] >= sonic_cp)
+            .map(|q| xi[q] + (sonic_cp - cp[q]) / (cp[q + 1] - cp[q]) * (xi[q + 1] - xi[q]))
+            .unwrap_or(0.5 * (xi[p - 1] + xi[p]))
+    })
+}
+
+#[cfg(test)]
+mod shock_tests {
+    use super::upper_shock_position;
+
+    /// A supersonic plateau ending in a two-point compression: the position is where the
+    /// linear interpolant between the wing points crosses Cp*, exactly (tolerance: 1e-12,
+    /// rounding of the interpolation formula).
+    #[test]
+    fn shock_is_the_sonic_crossing_of_the_aft_compression() {
+        let xi: Vec<f64> = (0..11).map(|i| i as f64 / 10.0).collect();
+        // Leading-edge spike (a rise at 0.1-0.2 that is not the shock), plateau, shock
+        // between xi 0.6 and 0.7, subsonic recovery.
+        let cp = [
+            -0.2, -0.6, -0.45, -0.5, -0.52, -0.55, -0.5, -0.1, -0.05, 0.0, 0.05,
+        ];
+        let cps = -0.3;
+        let x = upper_shock_position(&cp, &xi, cps).expect("a shock");
+        let want = 0.6 + (cps - -0.5) / (-0.1 - -0.5) * 0.1;
+        assert!((x - want).abs() < 1e-12, "{x} vs {want}");
+        // Subcritical everywhere: no shock; mismatched lengths: None, no panic.
+        assert_eq!(
+            upper_shock_position(&[-0.1, -0.2, -0.1], &xi[..3], cps),
+            None
+        );
+        assert_eq!(upper_shock_position(&cp, &xi[..3], cps), None);
     }
 }

@@ -97,7 +97,7 @@ mod tests;
 
 pub use forced::{ForcedMotion, ForcedResult, ForcedSpec, Harmonic};
 pub use grid::{Axis, Grid, GridSpec};
-pub use loads::Loads;
+pub use loads::{upper_shock_position, Loads};
 pub use solver::{Solver, StepInfo, SurfaceMotion, WingPoint};
 pub use steady::SteadyReport;
 
