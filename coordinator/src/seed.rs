@@ -631,7 +631,7 @@ fn history_command(a: &HistoryArgs) -> Result<()> {
         )?;
         if !sink.snaps.is_empty() {
             write_snapshots(&a.out, &a.tag, &case, &rec, &sink)?;
-            write_shock_motion(&a.out, &a.tag, &sink)?;
+            write_shock_motion(&a.out, &a.tag, case.planform.semispan_m, &sink)?;
         }
         runs.push((rec, fit));
     }
@@ -758,13 +758,7 @@ fn write_snapshots(
             );
         }
         if sink.sonic_cp.is_finite() {
-            p = p.series(
-                Series::line(
-                    format!("sonic, -Cp* = {:.3}", -sink.sonic_cp),
-                    vec![(0.0, -sink.sonic_cp), (1.0, -sink.sonic_cp)],
-                )
-                .color("#7f7f7f"),
-            );
+            p = p.hline(-sink.sonic_cp, format!("sonic, -Cp* = {:.3}", -sink.sonic_cp));
         }
         plots.push(p);
     }
@@ -814,7 +808,7 @@ fn write_snapshots(
 /// the upper-surface shock x/c of every spanwise station, empty where there is none)
 /// and, on stderr, per station the range of the shock position over the record's last
 /// two cycles of tip motion (the growing oscillation's largest excursions).
-fn write_shock_motion(out: &Path, tag: &str, sink: &SnapSink) -> Result<()> {
+fn write_shock_motion(out: &Path, tag: &str, semispan_m: f64, sink: &SnapSink) -> Result<()> {
     let pts = &sink.points;
     let nxw = chordwise_points(pts);
     if nxw == 0 || sink.snaps.is_empty() {
@@ -840,6 +834,44 @@ fn write_shock_motion(out: &Path, tag: &str, sink: &SnapSink) -> Result<()> {
         csv.push('\n');
     }
     write_file(out, &format!("{tag}-shocks.csv"), &csv)?;
+    // The figure: tip deflection and the shock position at four stations against time.
+    let stations: Vec<usize> = [0.1, 0.4, 0.7, 0.9]
+        .iter()
+        .map(|f| ((f * nyw as f64) as usize).min(nyw - 1))
+        .collect();
+    let colours = ["#1f77b4", "#2ca02c", "#ff7f0e", "#d62728"];
+    let mut shock_plot = Plot::new("upper-surface shock position")
+        .x_label("t (s)")
+        .y_label("shock x / c");
+    for (&j, colour) in stations.iter().zip(colours) {
+        let line: Vec<(f64, f64)> = sink
+            .snaps
+            .iter()
+            .filter_map(|s| s.shocks.get(j).copied().flatten().map(|x| (s.t_s, x)))
+            .collect();
+        shock_plot = shock_plot.series(
+            Series::scatter(
+                format!(
+                    "y = {:.2} m ({:.0} % span)",
+                    pts[j * nxw].y_m,
+                    100.0 * pts[j * nxw].y_m / semispan_m
+                ),
+                line,
+            )
+            .color(colour),
+        );
+    }
+    let tip_plot = Plot::new("tip deflection (mean over the tip station's chord)")
+        .x_label("t (s)")
+        .y_label("w (m)")
+        .series(Series::line(
+            "tip deflection",
+            sink.snaps.iter().map(|s| (s.t_s, tip(s))),
+        ));
+    let fig = Figure::grid(2, 1, vec![tip_plot, shock_plot])?
+        .title(format!("{tag}: shock motion on the upper surface"))
+        .to_svg(900, 700);
+    write_file(out, &format!("{tag}-shocks.svg"), &fig)?;
     // The last two cycles: from the fourth-last sign change of the tip velocity.
     let w: Vec<f64> = sink.snaps.iter().map(tip).collect();
     let turns: Vec<usize> = (1..w.len().saturating_sub(1))
