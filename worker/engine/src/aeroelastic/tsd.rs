@@ -29,12 +29,15 @@ pub struct SteadyCache {
 }
 
 /// A converged static rigid flowfield.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SteadyFlow {
     /// The solver state (`Solver::save_state`).
     pub state: Vec<u8>,
     /// Residual history and convergence of the steady solution.
     pub report: SteadyReport,
+    /// Fingerprint of the mesh and planform the state belongs to
+    /// (`Solver::grid_fingerprint`).
+    pub grid_fingerprint: u64,
 }
 
 impl SteadyCache {
@@ -50,23 +53,80 @@ impl SteadyCache {
         if let Some(f) = self.inner.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return Ok(f);
         }
-        let report = solver.steady(case.tsd.steady_max_steps, case.tsd.steady_tolerance)?;
-        let flow = Arc::new(SteadyFlow {
-            state: solver.save_state(),
-            report,
-        });
+        let flow = Arc::new(solve_steady(case, solver)?);
         if let Ok(mut m) = self.inner.lock() {
             return Ok(m.entry(key).or_insert(flow).clone());
         }
         Ok(flow)
     }
 
-    /// Stores a flow computed elsewhere (e.g. fetched from the coordinator).
+    /// The cached flow of `case` at `mach`, if any.
+    pub fn get(&self, case: &Case, mach: f64) -> Option<Arc<SteadyFlow>> {
+        let key = (case.content_hash(), mach.to_bits());
+        self.inner.lock().ok()?.get(&key).cloned()
+    }
+
+    /// Stores a flow computed elsewhere (e.g. fetched from the coordinator; check it
+    /// first with [`check_steady_flow`]). An entry already present is kept.
     pub fn insert(&self, case: &Case, mach: f64, flow: SteadyFlow) {
         if let Ok(mut m) = self.inner.lock() {
-            m.insert((case.content_hash(), mach.to_bits()), Arc::new(flow));
+            m.entry((case.content_hash(), mach.to_bits()))
+                .or_insert_with(|| Arc::new(flow));
         }
     }
+}
+
+/// The steady solve of a freshly built `solver` (the one path every steady flow takes,
+/// so a flow computed by [`steady_flow`] equals the one a run computes, bit for bit).
+fn solve_steady(case: &Case, solver: &mut Solver) -> Result<SteadyFlow, TsdError> {
+    let report = solver.steady(case.tsd.steady_max_steps, case.tsd.steady_tolerance)?;
+    Ok(SteadyFlow {
+        state: solver.save_state(),
+        report,
+        grid_fingerprint: solver.grid_fingerprint(),
+    })
+}
+
+/// The steady (static rigid) flow of `case` at the Mach number and time step of
+/// `spec`, computed exactly as a run of `spec` computes it when its cache lacks it.
+pub fn steady_flow(case: &Case, spec: &RunSpec, threads: usize) -> Result<SteadyFlow, RunError> {
+    let mut cfg = solver_config(case, spec, threads)?;
+    cfg.subiterations = 1;
+    let mut solver = Solver::new(cfg).map_err(|e| RunError::Aero(e.to_string()))?;
+    solve_steady(case, &mut solver).map_err(|e| tsd_err(e, 0, spec.dt_s))
+}
+
+/// Checks that `flow` (e.g. received over the network or read from disk) restarts a
+/// solver of `case` at `mach`: the stated grid fingerprint is this mesh's, and the
+/// state restores (magic, version, checksum, dimensions, Mach number, finite values).
+/// Builds one solver; never panics on bad bytes.
+pub fn check_steady_flow(case: &Case, mach: f64, flow: &SteadyFlow) -> Result<(), RunError> {
+    let grid = GridSpec::by_name(&case.tsd.grid).map_err(|e| RunError::Aero(e.to_string()))?;
+    let mut cfg = TsdConfig::new(
+        mach,
+        case.planform.clone(),
+        case.section.clone(),
+        case.flow.alpha_deg,
+    );
+    cfg.gamma = case.flow.gamma;
+    cfg.cross_terms = case.tsd.cross_terms;
+    cfg.grid = grid;
+    let mut solver = Solver::new(cfg).map_err(|e| RunError::Aero(e.to_string()))?;
+    let fp = solver.grid_fingerprint();
+    if flow.grid_fingerprint != fp {
+        return Err(RunError::BadSpec {
+            field: "steady.grid_fingerprint",
+            value: format!("{:016x}", flow.grid_fingerprint),
+            reason: format!("this case's mesh has fingerprint {fp:016x}"),
+        });
+    }
+    solver
+        .restore_state(&flow.state)
+        .map_err(|e| RunError::BadSpec {
+            field: "steady.state",
+            value: format!("{} bytes", flow.state.len()),
+            reason: e.to_string(),
+        })
 }
 
 /// Subiterations of the flow solver per coupled step. Since the trailing-edge jump is
@@ -608,6 +668,94 @@ steady_tolerance = 1e-3
         let st0 =
             static_aeroelastic(&mut s0, &model, &modes, spec.q_pa, spec.velocity_m_s).unwrap();
         assert!(st0.q.iter().all(|q| q.abs() < 1e-12), "{:?}", st0.q);
+    }
+
+    /// The steady flow computed by [`steady_flow`] is the one a run computes for its
+    /// cache, to the last bit; a run restarted from an inserted copy of it gives the
+    /// same samples, to the last bit, as a run that computed it itself (this is what
+    /// lets the coordinator hand one worker's flow to the others).
+    #[test]
+    fn steady_flow_is_the_runs_own_and_restarts_it_exactly() {
+        let c = case(1.0);
+        let model = crate::structure::modal_model(&c).unwrap();
+        let mut spec = run_spec(&c, &model, 0.5, 2000.0, AeroModel::Tsd).unwrap();
+        spec.steps = 10;
+        let flow = steady_flow(&c, &spec, 1).unwrap();
+        assert!(flow.report.converged, "{:?}", flow.report.steps);
+        let own = RunContext::default();
+        let mut a: Vec<Vec<f64>> = Vec::new();
+        let mut sink_a = |s: &Sample<'_>| {
+            a.push(s.q.iter().chain(s.force).copied().collect());
+            ControlFlow::Continue(())
+        };
+        run(&c, &model, &spec, &own, &mut sink_a).unwrap();
+        assert_eq!(*own.steady.get(&c, 0.5).unwrap(), flow);
+        check_steady_flow(&c, 0.5, &flow).unwrap();
+        let given = RunContext::default();
+        given.steady.insert(&c, 0.5, flow.clone());
+        let mut b: Vec<Vec<f64>> = Vec::new();
+        let mut sink_b = |s: &Sample<'_>| {
+            b.push(s.q.iter().chain(s.force).copied().collect());
+            ControlFlow::Continue(())
+        };
+        run(&c, &model, &spec, &given, &mut sink_b).unwrap();
+        let bits = |v: &Vec<Vec<f64>>| -> Vec<u64> { v.iter().flatten().map(|x| x.to_bits()).collect() };
+        assert_eq!(bits(&a), bits(&b));
+    }
+
+    /// A flow of another mesh, another Mach number, or with corrupt or truncated
+    /// bytes is refused with an error naming the field, never a panic.
+    #[test]
+    fn foreign_or_corrupt_steady_flows_are_refused() {
+        let c = case(0.0);
+        let model = crate::structure::modal_model(&c).unwrap();
+        let spec = run_spec(&c, &model, 0.5, 2000.0, AeroModel::Tsd).unwrap();
+        let flow = steady_flow(&c, &spec, 1).unwrap();
+        let mut other = c.clone();
+        other.planform.semispan_m *= 1.5;
+        let e = check_steady_flow(&other, 0.5, &flow).unwrap_err().to_string();
+        assert!(e.contains("steady.grid_fingerprint"), "{e}");
+        let e = check_steady_flow(&c, 0.6, &flow).unwrap_err().to_string();
+        assert!(e.contains("steady.state") && e.contains("Mach"), "{e}");
+        let mut bad = flow.clone();
+        let mid = bad.state.len() / 2;
+        bad.state[mid] ^= 0x40;
+        let e = check_steady_flow(&c, 0.5, &bad).unwrap_err().to_string();
+        assert!(e.contains("steady.state") && e.contains("checksum"), "{e}");
+        for cut in [0, 7, 20, flow.state.len() - 1] {
+            let mut t = flow.clone();
+            t.state.truncate(cut);
+            let e = check_steady_flow(&c, 0.5, &t).unwrap_err().to_string();
+            assert!(e.contains("steady.state"), "cut {cut}: {e}");
+        }
+    }
+
+    /// Measurement only (run with --ignored --nocapture): steady solve time and state
+    /// size on the coarse and paper meshes of cases/goland-transonic.toml at M 0.85.
+    #[test]
+    #[ignore]
+    fn measure_steady_flow_cost() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/goland-transonic.toml");
+        for grid in ["coarse", "paper"] {
+            let mut c = Case::from_file(path).unwrap();
+            c.tsd.grid = grid.into();
+            let model = crate::structure::modal_model(&c).unwrap();
+            let spec = run_spec(&c, &model, 0.85, 2000.0, AeroModel::Tsd).unwrap();
+            let t0 = std::time::Instant::now();
+            let flow = steady_flow(&c, &spec, 1).unwrap();
+            let t1 = t0.elapsed();
+            let t2 = std::time::Instant::now();
+            check_steady_flow(&c, 0.85, &flow).unwrap();
+            eprintln!(
+                "{grid}: state {} bytes, steady {:.2} s ({} steps, converged {}), check {:.3} s, {} dynamic steps",
+                flow.state.len(),
+                t1.as_secs_f64(),
+                flow.report.steps,
+                flow.report.converged,
+                t2.elapsed().as_secs_f64(),
+                spec.steps
+            );
+        }
     }
 
     /// Snapshots come every `stride` steps from step 0; their deflection is

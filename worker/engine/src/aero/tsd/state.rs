@@ -65,7 +65,9 @@ impl Reader<'_> {
 }
 
 impl Solver {
-    fn grid_fingerprint(&self) -> u64 {
+    /// FNV-1a 64-bit fingerprint of the mesh nodes and the local chords: a state is
+    /// restored only by a solver with the same fingerprint.
+    pub fn grid_fingerprint(&self) -> u64 {
         let g = &self.grid;
         let mut bytes = Vec::new();
         for a in [&g.xi.nodes, &g.eta.nodes, &g.zeta.nodes, &self.chord] {
