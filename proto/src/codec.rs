@@ -43,6 +43,10 @@ pub enum Kind {
     SweepStatus = 10,
     MonitorView = 11,
     Error = 12,
+    SteadyRequest = 14,
+    SteadyReply = 15,
+    SteadyUpload = 16,
+    SteadyAck = 17,
 }
 
 impl Kind {
@@ -62,6 +66,10 @@ impl Kind {
             10 => SweepStatus,
             11 => MonitorView,
             12 => Error,
+            14 => SteadyRequest,
+            15 => SteadyReply,
+            16 => SteadyUpload,
+            17 => SteadyAck,
             _ => return None,
         })
     }
@@ -80,6 +88,10 @@ impl Kind {
             Message::SweepStatus(_) => Kind::SweepStatus,
             Message::MonitorView(_) => Kind::MonitorView,
             Message::Error(_) => Kind::Error,
+            Message::SteadyRequest(_) => Kind::SteadyRequest,
+            Message::SteadyReply(_) => Kind::SteadyReply,
+            Message::SteadyUpload(_) => Kind::SteadyUpload,
+            Message::SteadyAck(_) => Kind::SteadyAck,
         }
     }
 }
@@ -201,6 +213,10 @@ fn body_of(m: &Message) -> Result<Vec<u8>, bincode::error::EncodeError> {
         Message::SweepStatus(x) => bincode::serde::encode_to_vec(x, c),
         Message::MonitorView(x) => bincode::serde::encode_to_vec(x, c),
         Message::Error(x) => bincode::serde::encode_to_vec(x, c),
+        Message::SteadyRequest(x) => bincode::serde::encode_to_vec(x, c),
+        Message::SteadyReply(x) => bincode::serde::encode_to_vec(x, c),
+        Message::SteadyUpload(x) => bincode::serde::encode_to_vec(x, c),
+        Message::SteadyAck(x) => bincode::serde::encode_to_vec(x, c),
     }
 }
 
@@ -308,6 +324,10 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
         Kind::SweepStatus => Message::SweepStatus(body(kind, b)?),
         Kind::MonitorView => Message::MonitorView(body(kind, b)?),
         Kind::Error => Message::Error(body(kind, b)?),
+        Kind::SteadyRequest => Message::SteadyRequest(body(kind, b)?),
+        Kind::SteadyReply => Message::SteadyReply(body(kind, b)?),
+        Kind::SteadyUpload => Message::SteadyUpload(Box::new(body(kind, b)?)),
+        Kind::SteadyAck => Message::SteadyAck(body(kind, b)?),
     };
     m.validate()
         .map_err(|error| DecodeError::Invalid { kind, error })?;
@@ -342,6 +362,18 @@ macro_rules! typed_decoder {
     };
 }
 
+typed_decoder!(
+    /// Decodes a frame that must be a [`wire::SteadyRequest`].
+    decode_steady_request, SteadyRequest, wire::SteadyRequest);
+typed_decoder!(
+    /// Decodes a frame that must be a [`wire::SteadyReply`].
+    decode_steady_reply, SteadyReply, wire::SteadyReply);
+typed_decoder!(
+    /// Decodes a frame that must be a [`wire::SteadyUpload`].
+    decode_steady_upload, SteadyUpload, Box<wire::SteadyUpload>);
+typed_decoder!(
+    /// Decodes a frame that must be a [`wire::SteadyAck`].
+    decode_steady_ack, SteadyAck, wire::SteadyAck);
 typed_decoder!(
     /// Decodes a frame that must be a [`wire::Claim`].
     decode_claim, Claim, wire::Claim);
@@ -589,7 +621,111 @@ mod tests {
                 code: ErrorCode::NotFound,
                 message: "no case 00ab".into(),
             }),
+            Message::SteadyRequest(SteadyRequest {
+                worker: "w-abc".into(),
+                case_hash: 0xfeed,
+                mach: 0.85,
+            }),
+            Message::SteadyReply(SteadyReply::Ready(Box::new(steady_flow()))),
+            Message::SteadyReply(SteadyReply::Compute),
+            Message::SteadyReply(SteadyReply::Wait { retry_ms: 250 }),
+            Message::SteadyUpload(Box::new(SteadyUpload {
+                worker: "w-abc".into(),
+                flow: steady_flow(),
+            })),
+            Message::SteadyAck(SteadyAck {
+                case_hash: 0xfeed,
+                mach: 0.85,
+                verdict: SteadyVerdict::Stored,
+            }),
+            Message::SteadyAck(SteadyAck {
+                case_hash: 0xfeed,
+                mach: 0.85,
+                verdict: SteadyVerdict::Duplicate,
+            }),
+            Message::SteadyAck(SteadyAck {
+                case_hash: 0xfeed,
+                mach: 0.85,
+                verdict: SteadyVerdict::Refused {
+                    reason: "another mesh".into(),
+                },
+            }),
         ]
+    }
+
+    /// A small steady flow (the state bytes are opaque to the codec).
+    fn steady_flow() -> SteadyFlowData {
+        SteadyFlowData {
+            case_hash: 0xfeed,
+            mach: 0.85,
+            grid_fingerprint: 0x0123_4567_89ab_cdef,
+            state: (0..48u8).collect(),
+            residuals: vec![1.0, 0.1, 1e-3],
+            converged: true,
+            steps: 3,
+        }
+    }
+
+    /// The steady messages refuse out-of-range fields by name: an empty or oversized
+    /// state, a non-finite residual, a bad Mach number or worker id, a zero retry.
+    #[test]
+    fn steady_messages_name_their_bad_fields() {
+        let field = |m: Message| match decode(&encode(&m).unwrap()) {
+            Err(DecodeError::Invalid { error, .. }) => error.field,
+            other => panic!("{other:?}"),
+        };
+        let mut f = steady_flow();
+        f.state.clear();
+        assert_eq!(
+            field(Message::SteadyReply(SteadyReply::Ready(Box::new(f)))),
+            "steady_reply.flow.state"
+        );
+        let mut f = steady_flow();
+        f.residuals[1] = f64::NAN;
+        assert_eq!(
+            field(Message::SteadyUpload(Box::new(SteadyUpload {
+                worker: "w".into(),
+                flow: f
+            }))),
+            "steady_upload.flow.residuals[1]"
+        );
+        assert_eq!(
+            field(Message::SteadyRequest(SteadyRequest {
+                worker: "w".into(),
+                case_hash: 1,
+                mach: 1.5
+            })),
+            "steady_request.mach"
+        );
+        assert_eq!(
+            field(Message::SteadyRequest(SteadyRequest {
+                worker: "a/b".into(),
+                case_hash: 1,
+                mach: 0.5
+            })),
+            "steady_request.worker"
+        );
+        assert_eq!(
+            field(Message::SteadyReply(SteadyReply::Wait { retry_ms: 0 })),
+            "steady_reply.retry_ms"
+        );
+        let mut f = steady_flow();
+        f.state = vec![0; limits::MAX_STEADY_STATE_BYTES + 1];
+        assert_eq!(
+            f.validate("x").unwrap_err().field,
+            "x.state",
+            "an oversized state"
+        );
+        // A flow of the paper mesh's size (1.23 MB) fits in one frame.
+        let mut f = steady_flow();
+        f.state = vec![7; 1_225_316];
+        f.residuals = vec![1e-3; 3000];
+        let m = Message::SteadyReply(SteadyReply::Ready(Box::new(f)));
+        assert_eq!(decode(&encode(&m).unwrap()).unwrap(), m);
+        assert!(matches!(
+            decode_claim(&encode(&m).unwrap()),
+            Err(DecodeError::WrongKind { .. })
+        ));
     }
 
     #[test]
@@ -602,8 +738,8 @@ mod tests {
             assert_eq!(decode(&bytes).unwrap(), *m, "{}", m.kind_name());
             kinds.insert(bytes[6]);
         }
-        // All 12 kinds are exercised.
-        assert_eq!(kinds.len(), 12);
+        // All 16 kinds are exercised.
+        assert_eq!(kinds.len(), 16);
     }
 
     #[test]

@@ -14,6 +14,8 @@
 //!   flutter/<sweep>/case/<hash>                coordinator: -> CaseData (hash = 16 hex digits)
 //!   flutter/<sweep>/done                       coordinator: RunResult -> ResultAck
 //!   flutter/<sweep>/history/<job>              coordinator: -> SampleBatch replies from step 0
+//!   flutter/<sweep>/steady/get                 coordinator: SteadyRequest -> SteadyReply
+//!   flutter/<sweep>/steady/put                 coordinator: SteadyUpload -> SteadyAck
 //!   flutter/workers/<worker>/status            worker: -> WorkerStatus
 //!
 //! publications (put -> subscriber)
@@ -132,6 +134,14 @@ pub fn case_all(sweep: &str) -> String {
 pub fn done(sweep: &str) -> String {
     format!("{ROOT}/{sweep}/done")
 }
+/// Steady-flow queryable of `sweep` (request a flow or a lease to compute it).
+pub fn steady(sweep: &str) -> String {
+    format!("{ROOT}/{sweep}/steady/get")
+}
+/// Steady-flow upload queryable of `sweep`.
+pub fn steady_upload(sweep: &str) -> String {
+    format!("{ROOT}/{sweep}/steady/put")
+}
 /// History queryable of run `job` of `sweep`.
 pub fn history(sweep: &str, job: u64) -> String {
     format!("{ROOT}/{sweep}/history/{job}")
@@ -210,5 +220,7 @@ mod tests {
         assert_eq!(sweep_of_key(&run_stream("s7", 3, 2)), Some("s7"));
         assert_eq!(run_stream("s", 3, 2), "flutter/s/run/3/2/q");
         assert_eq!(case("s", 0xab), "flutter/s/case/00000000000000ab");
+        assert_eq!(steady("s"), "flutter/s/steady/get");
+        assert_eq!(sweep_of_key(&steady_upload("s3")), Some("s3"));
     }
 }

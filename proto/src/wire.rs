@@ -12,6 +12,11 @@
 //! 3. The worker streams [`Progress`] and [`SampleBatch`] messages (sequence numbers
 //!    from 0) on the run's stream key, then sends the [`RunResult`] as a query whose
 //!    [`ResultAck`] reply acknowledges it; it retries until acknowledged.
+//! 4. Before a TSD run the worker asks for the steady flow of its Mach number with a
+//!    [`SteadyRequest`] on the steady key: [`SteadyReply::Ready`] carries it,
+//!    [`SteadyReply::Compute`] leases its computation to the asker, which sends it back
+//!    as a [`SteadyUpload`] (acknowledged by a [`SteadyAck`]), and
+//!    [`SteadyReply::Wait`] says another worker holds the lease.
 
 use crate::case::{limits as case_limits, Case, Section, Structure};
 use crate::job::RunSpec;
@@ -42,6 +47,14 @@ pub mod limits {
     pub const MAX_SLOTS: u32 = 4096;
     /// Most attempts of one job.
     pub const MAX_ATTEMPT: u32 = 1000;
+    /// Largest steady flow state ([`super::SteadyFlowData::state`]), bytes. The
+    /// paper mesh's state is 1.23 MB (coarse: 0.43 MB); the
+    /// limit leaves room under [`MAX_MESSAGE_BYTES`] for the rest of the frame.
+    pub const MAX_STEADY_STATE_BYTES: usize = 24 * 1024 * 1024;
+    /// Most residuals of a steady report (the case-file limit on steady steps).
+    pub const MAX_STEADY_STEPS: usize = 1_000_000;
+    /// Longest delay a [`super::SteadyReply::Wait`] may ask for, ms.
+    pub const MAX_STEADY_RETRY_MS: u32 = 60_000;
 }
 
 /// A refused message or case: which field, which value, why.
@@ -967,6 +980,158 @@ impl MonitorView {
     }
 }
 
+/// A request for the steady (static rigid) flowfield of the sweep's case at one Mach
+/// number, a query on [`keys::steady`] answered by a [`SteadyReply`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SteadyRequest {
+    /// Id of the asking worker (the holder of a lease it is given).
+    pub worker: String,
+    /// Content hash of the case ([`crate::codec::case_hash`]).
+    pub case_hash: u64,
+    /// Free-stream Mach number (the key is its exact bits).
+    pub mach: f64,
+}
+
+fn steady_mach(field: &str, m: f64) -> VResult {
+    range(field, m, 0.0, 0.99)
+}
+
+impl SteadyRequest {
+    pub fn validate(&self) -> VResult {
+        worker_id("steady_request.worker", &self.worker)?;
+        steady_mach("steady_request.mach", self.mach)
+    }
+}
+
+/// A converged steady flowfield, exactly as the flow solver saved it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SteadyFlowData {
+    /// Content hash of the case it belongs to.
+    pub case_hash: u64,
+    /// Free-stream Mach number.
+    pub mach: f64,
+    /// Fingerprint of the mesh and planform of the state (the engine's
+    /// `Solver::grid_fingerprint`); a state of another mesh is refused by it.
+    pub grid_fingerprint: u64,
+    /// The solver state (`Solver::save_state`: its own magic, version and checksum).
+    pub state: Vec<u8>,
+    /// RMS of phi_t after each pseudo-time step (c_r / U units).
+    pub residuals: Vec<f64>,
+    /// Whether the steady solve met its tolerance.
+    pub converged: bool,
+    /// Steps the steady solve took.
+    pub steps: u64,
+}
+
+impl SteadyFlowData {
+    pub fn validate(&self, prefix: &str) -> VResult {
+        let f = |n: &str| format!("{prefix}.{n}");
+        steady_mach(&f("mach"), self.mach)?;
+        if self.state.is_empty() || self.state.len() > limits::MAX_STEADY_STATE_BYTES {
+            return Err(bad(
+                f("state"),
+                format!("{} bytes", self.state.len()),
+                format!(
+                    "a solver state is 1 to {} bytes",
+                    limits::MAX_STEADY_STATE_BYTES
+                ),
+            ));
+        }
+        list(&f("residuals"), &self.residuals, limits::MAX_STEADY_STEPS)?;
+        for (i, r) in self.residuals.iter().enumerate() {
+            finite(&format!("{prefix}.residuals[{i}]"), *r)?;
+        }
+        if self.steps > limits::MAX_STEADY_STEPS as u64 {
+            return Err(bad(
+                f("steps"),
+                self.steps,
+                format!("more than {}", limits::MAX_STEADY_STEPS),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The coordinator's answer to a [`SteadyRequest`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum SteadyReply {
+    /// The flow is known: here it is.
+    Ready(Box<SteadyFlowData>),
+    /// Nobody has it: the asking worker holds the lease, computes it and sends a
+    /// [`SteadyUpload`].
+    Compute,
+    /// Another worker is computing it: ask again after `retry_ms`.
+    Wait {
+        /// Delay before the next request, ms.
+        retry_ms: u32,
+    },
+}
+
+impl SteadyReply {
+    pub fn validate(&self) -> VResult {
+        match self {
+            SteadyReply::Ready(f) => f.validate("steady_reply.flow"),
+            SteadyReply::Compute => Ok(()),
+            SteadyReply::Wait { retry_ms } => {
+                if *retry_ms == 0 || *retry_ms > limits::MAX_STEADY_RETRY_MS {
+                    Err(bad(
+                        "steady_reply.retry_ms",
+                        retry_ms,
+                        format!("must be 1 to {} ms", limits::MAX_STEADY_RETRY_MS),
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+}
+
+/// A steady flow computed by a worker, sent as a query on [`keys::steady_upload`];
+/// the [`SteadyAck`] reply acknowledges it. Also the content of a persisted flow file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SteadyUpload {
+    /// Id of the worker that computed it.
+    pub worker: String,
+    pub flow: SteadyFlowData,
+}
+
+impl SteadyUpload {
+    pub fn validate(&self) -> VResult {
+        worker_id("steady_upload.worker", &self.worker)?;
+        self.flow.validate("steady_upload.flow")
+    }
+}
+
+/// What the coordinator did with a [`SteadyUpload`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum SteadyVerdict {
+    /// Stored: it is the flow of this key from now on.
+    Stored,
+    /// A flow of this key was already stored (the first valid upload wins).
+    Duplicate,
+    /// Not usable (another case, another mesh, a corrupt state): why.
+    Refused { reason: String },
+}
+
+/// The reply to a [`SteadyUpload`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SteadyAck {
+    pub case_hash: u64,
+    pub mach: f64,
+    pub verdict: SteadyVerdict,
+}
+
+impl SteadyAck {
+    pub fn validate(&self) -> VResult {
+        steady_mach("steady_ack.mach", self.mach)?;
+        if let SteadyVerdict::Refused { reason } = &self.verdict {
+            text("steady_ack.verdict.reason", reason)?;
+        }
+        Ok(())
+    }
+}
+
 /// What went wrong, as a reply to a query that could not be served.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ErrorCode {
@@ -1008,6 +1173,10 @@ pub enum Message {
     SweepStatus(SweepStatus),
     MonitorView(MonitorView),
     Error(WireError),
+    SteadyRequest(SteadyRequest),
+    SteadyReply(SteadyReply),
+    SteadyUpload(Box<SteadyUpload>),
+    SteadyAck(SteadyAck),
 }
 
 impl Message {
@@ -1027,6 +1196,10 @@ impl Message {
             Message::SweepStatus(m) => m.validate(),
             Message::MonitorView(m) => m.validate(),
             Message::Error(m) => m.validate(),
+            Message::SteadyRequest(m) => m.validate(),
+            Message::SteadyReply(m) => m.validate(),
+            Message::SteadyUpload(m) => m.validate(),
+            Message::SteadyAck(m) => m.validate(),
         }
     }
     /// Name of the variant, for errors.
@@ -1044,6 +1217,10 @@ impl Message {
             Message::SweepStatus(_) => "SweepStatus",
             Message::MonitorView(_) => "MonitorView",
             Message::Error(_) => "Error",
+            Message::SteadyRequest(_) => "SteadyRequest",
+            Message::SteadyReply(_) => "SteadyReply",
+            Message::SteadyUpload(_) => "SteadyUpload",
+            Message::SteadyAck(_) => "SteadyAck",
         }
     }
 }
