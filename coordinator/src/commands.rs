@@ -339,7 +339,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             RunContext::default(),
         )?)
     } else {
-        crate::service::executor(case_arc, a.workers, &a.bus, &setup.sweep_id())?
+        crate::service::executor(case_arc, a.workers, &a.bus, &setup.sweep_id(), &out)?
     };
     let mut observe = |e: SweepEvent<'_>| match e {
         SweepEvent::Submitted { mach, job_id, q_pa } => {

@@ -23,14 +23,17 @@ use zenoh::Wait;
 /// How long a distributed sweep waits for its first worker.
 const FIRST_WORKER_TIMEOUT: Duration = Duration::from_secs(3600);
 
-/// The executor of a non-`--local` sweep with id `sweep_id`.
+/// The executor of a non-`--local` sweep with id `sweep_id`, keeping its steady flows
+/// in `out/steady` (so that a resumed sweep does not compute them again).
 pub fn executor(
     case: Arc<Case>,
     workers: usize,
     bus: &BusArgs,
     sweep_id: &str,
+    out: &std::path::Path,
 ) -> Result<Box<dyn Executor>> {
-    let opts = BusOptions::new(sweep_id);
+    let mut opts = BusOptions::new(sweep_id);
+    opts.steady_dir = Some(out.join("steady"));
     if bus.listen.is_empty() && bus.connect.is_empty() && bus.zenoh_config.is_none() {
         let ex = ZenohExecutor::embedded(&case, opts, workers, 1, Arc::new(EngineRunner::new(1)))
             .context("starting the embedded Zenoh session and local workers")?;

@@ -10,6 +10,7 @@
 pub mod net;
 pub mod runner;
 pub mod service;
+pub mod steady;
 
 pub use net::NetOptions;
 pub use runner::Runner;

@@ -12,6 +12,13 @@ use flutter_proto::{Case, RunSpec};
 /// return [`Ending::Cancelled`].
 pub trait Runner: Send + Sync {
     fn run(&self, case: &Case, spec: &RunSpec, sink: &mut dyn Sink) -> Ending;
+
+    /// The run context whose steady cache this runner's TSD runs use, if any: the
+    /// worker then obtains each steady flow from the coordinator (or computes it once
+    /// for the sweep) before the run. The default: none (the runner fends for itself).
+    fn context(&self) -> Option<&RunContext> {
+        None
+    }
 }
 
 impl<F> Runner for F
@@ -64,6 +71,9 @@ impl Runner for EngineRunner {
         engine_ending(flutter_engine::aeroelastic::run_point_ctx(
             case, spec, &self.ctx, sink,
         ))
+    }
+    fn context(&self) -> Option<&RunContext> {
+        Some(&self.ctx)
     }
 }
 

@@ -43,6 +43,9 @@ pub struct WorkerOptions {
     pub progress_interval: Duration,
     /// Timeout of one query for the case or for a result acknowledgement.
     pub query_timeout: Duration,
+    /// Longest wait for a steady flow another worker is computing; then this worker
+    /// computes it itself.
+    pub steady_wait: Duration,
 }
 
 impl Default for WorkerOptions {
@@ -56,6 +59,7 @@ impl Default for WorkerOptions {
             matching_timeout: Duration::from_secs(10),
             progress_interval: Duration::from_secs(1),
             query_timeout: Duration::from_secs(5),
+            steady_wait: Duration::from_secs(600),
         }
     }
 }
@@ -686,6 +690,11 @@ fn execute(sh: &Shared, ctl: &RunCtl, job: &Job) -> (Ending, u64, u32) {
     if !sink.put(&Message::Progress(started)) {
         return failed(sink.error.take().unwrap_or_default());
     }
+    if job.spec.aero == flutter_proto::AeroModel::Tsd {
+        if let Some(ctx) = sh.runner.context() {
+            ensure_steady(sh, ctl, job, &case, ctx, &mut sink);
+        }
+    }
     let ending = sh.runner.run(&case, &job.spec, &mut sink);
     sink.finish();
     let ending = match sink.error.take() {
@@ -696,6 +705,152 @@ fn execute(sh: &Shared, ctl: &RunCtl, job: &Job) -> (Ending, u64, u32) {
         None => ending,
     };
     (ending, sink.batcher.samples, sink.batcher.batches)
+}
+
+/// Puts the steady flow of the job's Mach number into the runner's cache, from the
+/// coordinator if it has it, else by computing it under the coordinator's lease and
+/// uploading it. Waits (with heartbeats) while another worker computes it, up to
+/// `steady_wait`. A coordinator that does not serve steady flows, or any failure here,
+/// leaves the cache as it was: the run then computes the flow itself, as before.
+fn ensure_steady(
+    sh: &Shared,
+    ctl: &RunCtl,
+    job: &Job,
+    case: &Case,
+    ctx: &flutter_engine::aeroelastic::RunContext,
+    sink: &mut StreamSink<'_>,
+) {
+    use flutter_engine::aeroelastic::tsd::{check_steady_flow, steady_flow};
+    use flutter_proto::wire::{SteadyReply, SteadyRequest, SteadyUpload, SteadyVerdict};
+    let mach = job.spec.mach;
+    let deadline = Instant::now() + sh.opts.steady_wait;
+    let request = encode(&Message::SteadyRequest(SteadyRequest {
+        worker: sh.id.clone(),
+        case_hash: job.case_hash,
+        mach,
+    }));
+    let compute = |why: &str| {
+        let t0 = Instant::now();
+        match steady_flow(case, &job.spec, ctx.threads) {
+            Ok(f) => {
+                tracing::info!(
+                    "steady flow of M {mach} computed here ({why}) in {:.2} s, {} bytes",
+                    t0.elapsed().as_secs_f64(),
+                    f.state.len()
+                );
+                ctx.steady.insert(case, mach, f.clone());
+                Some(f)
+            }
+            Err(e) => {
+                tracing::warn!("steady flow of M {mach}: {e} (the run will report it)");
+                None
+            }
+        }
+    };
+    let upload = |f: &flutter_engine::aeroelastic::tsd::SteadyFlow| {
+        let m = Message::SteadyUpload(Box::new(SteadyUpload {
+            worker: sh.id.clone(),
+            flow: crate::steady::to_wire(job.case_hash, mach, f),
+        }));
+        let r = get_one(
+            sh,
+            keys::steady_upload(&job.sweep),
+            encode(&m),
+            sh.opts.query_timeout,
+        )
+        .and_then(|b| b.ok_or_else(|| "stopping".to_string()))
+        .and_then(|b| codec::decode_steady_ack(&b).map_err(|e| e.to_string()));
+        match r {
+            Ok(a) => match a.verdict {
+                SteadyVerdict::Stored | SteadyVerdict::Duplicate => {
+                    tracing::info!("steady flow of M {mach} uploaded: {:?}", a.verdict)
+                }
+                SteadyVerdict::Refused { reason } => {
+                    tracing::warn!("steady flow of M {mach}: upload refused: {reason}")
+                }
+            },
+            Err(e) => tracing::warn!("steady flow of M {mach}: upload failed: {e}"),
+        }
+    };
+    loop {
+        if ctx.steady.get(case, mach).is_some() {
+            return; // this process has it (e.g. a sibling slot computed it)
+        }
+        if ctl.cancel.load(Ordering::Relaxed) || sh.stopping() || !sh.live(&job.sweep) {
+            return;
+        }
+        let reply = get_one(
+            sh,
+            keys::steady(&job.sweep),
+            request.clone(),
+            sh.opts.query_timeout,
+        )
+        .and_then(|b| b.ok_or_else(|| "stopping".to_string()))
+        .and_then(|b| codec::decode_steady_reply(&b).map_err(|e| e.to_string()));
+        match reply {
+            Err(e) => {
+                tracing::info!(
+                    "steady flow of M {mach}: the coordinator does not provide it ({e}); the run computes it"
+                );
+                return;
+            }
+            Ok(SteadyReply::Ready(d)) => {
+                let f = crate::steady::from_wire(&d);
+                let ok = if d.case_hash != job.case_hash || d.mach.to_bits() != mach.to_bits() {
+                    Err(format!(
+                        "asked for case {:016x} at M {mach}, got {:016x} at M {}",
+                        job.case_hash, d.case_hash, d.mach
+                    ))
+                } else {
+                    check_steady_flow(case, mach, &f).map_err(|e| e.to_string())
+                };
+                match ok {
+                    Ok(()) => {
+                        tracing::info!(
+                            "steady flow of M {mach} received from the coordinator ({} bytes)",
+                            d.state.len()
+                        );
+                        ctx.steady.insert(case, mach, f);
+                    }
+                    Err(e) => tracing::warn!(
+                        "steady flow of M {mach} from the coordinator refused: {e}; the run computes it"
+                    ),
+                }
+                return;
+            }
+            Ok(SteadyReply::Compute) => {
+                if let Some(f) = compute("leased by the coordinator") {
+                    upload(&f);
+                }
+                return;
+            }
+            Ok(SteadyReply::Wait { retry_ms }) => {
+                let delay = Duration::from_millis(retry_ms as u64);
+                if Instant::now() + delay > deadline {
+                    if let Some(f) = compute("waited too long for another worker") {
+                        upload(&f);
+                    }
+                    return;
+                }
+                // A heartbeat: the coordinator hears from this run while it waits.
+                let p = Progress {
+                    job_id: job.job_id,
+                    attempt: job.attempt,
+                    worker: sh.id.clone(),
+                    phase: Phase::Started,
+                    step: 0,
+                    total_steps: job.spec.steps,
+                };
+                if !sink.put(&Message::Progress(p)) {
+                    return;
+                }
+                let until = Instant::now() + delay;
+                while Instant::now() < until && !sh.stopping() {
+                    std::thread::sleep((until - Instant::now()).min(Duration::from_millis(50)));
+                }
+            }
+        }
+    }
 }
 
 /// Sends the final result as a query until the coordinator acknowledges it, the

@@ -20,6 +20,7 @@
 //! and forward.
 
 pub mod monitor;
+pub mod steady;
 #[cfg(test)]
 mod tests;
 
@@ -29,15 +30,17 @@ use flutter_proto::codec::{self, case_hash};
 use flutter_proto::keys;
 use flutter_proto::wire::{
     CaseData, Claim, ClaimReply, Ending, ErrorCode, FinishedView, Job, Message, MonitorView,
-    ResultAck, RunResult, RunView, SampleBatch, SweepStatus, Verdict, WireError, WorkerView,
+    ResultAck, RunResult, RunView, SampleBatch, SteadyAck, SteadyRequest, SteadyUpload,
+    SweepStatus, Verdict, WireError, WorkerView,
 };
 use flutter_proto::Case;
 use flutter_worker::{NetOptions, Runner, Worker, WorkerOptions};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
+use steady::{SteadyStats, SteadyStore};
 use std::time::{Duration, Instant};
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::query::Query;
@@ -63,6 +66,13 @@ pub struct BusOptions {
     pub finished_in_view: usize,
     /// Fixed parallelism; `None` = the slots of the live workers.
     pub parallelism: Option<usize>,
+    /// Directory of the persisted steady flows (the sweep's `steady/`); `None`: kept
+    /// in memory only.
+    pub steady_dir: Option<std::path::PathBuf>,
+    /// A steady-flow lease older than this passes to the next worker that asks.
+    pub steady_lease_timeout: Duration,
+    /// The delay a waiting worker is told to leave between its steady requests.
+    pub steady_retry: Duration,
 }
 
 impl BusOptions {
@@ -76,6 +86,9 @@ impl BusOptions {
             view_interval: Duration::from_millis(250),
             finished_in_view: 20,
             parallelism: None,
+            steady_dir: None,
+            steady_lease_timeout: Duration::from_secs(600),
+            steady_retry: Duration::from_millis(500),
         }
     }
 }
@@ -89,6 +102,8 @@ enum Event {
     Worker(String, bool),
     Slots(String, u32),
     Status(SweepStatus),
+    SteadyRequest(Query, SteadyRequest),
+    SteadyUpload(Query, Box<SteadyUpload>),
     Shutdown,
 }
 
@@ -156,6 +171,8 @@ struct Core {
     status_pub: zenoh::pubsub::Publisher<'static>,
     cancel_pub: zenoh::pubsub::Publisher<'static>,
     last_view: Instant,
+    steady: SteadyStore,
+    steady_stats: Arc<Mutex<SteadyStats>>,
 }
 
 fn encode(m: &Message) -> Vec<u8> {
@@ -231,6 +248,7 @@ impl Core {
     }
 
     fn shutdown(mut self) {
+        tracing::info!("sweep {}: {}", self.opts.sweep, self.steady.stats);
         for h in self.claims.drain(..) {
             reply(&h.query, &Message::ClaimReply(ClaimReply::NoJob));
         }
@@ -266,8 +284,44 @@ impl Core {
                     .wait();
                 self.status = Some(s);
             }
+            Event::SteadyRequest(q, r) => self.steady_request(q, r),
+            Event::SteadyUpload(q, u) => {
+                let verdict = self.steady.upload(&u);
+                reply(
+                    &q,
+                    &Message::SteadyAck(SteadyAck {
+                        case_hash: u.flow.case_hash,
+                        mach: u.flow.mach,
+                        verdict,
+                    }),
+                );
+                self.publish_steady_stats();
+            }
             Event::Shutdown => {}
         }
+    }
+
+    fn publish_steady_stats(&self) {
+        if let Ok(mut s) = self.steady_stats.lock() {
+            *s = self.steady.stats;
+        }
+    }
+
+    fn steady_request(&mut self, q: Query, r: SteadyRequest) {
+        // A worker asking (and waiting) for a steady flow is busy with its lease.
+        let now = Instant::now();
+        for j in self.jobs.values_mut() {
+            if let JobState::Leased(l) = &mut j.state {
+                if l.worker == r.worker {
+                    l.last_heard = now;
+                }
+            }
+        }
+        match self.steady.request(&r.worker, r.case_hash, r.mach, now) {
+            Ok(m) => reply(&q, &Message::SteadyReply(m)),
+            Err(e) => reply_error(&q, ErrorCode::NotFound, e),
+        }
+        self.publish_steady_stats();
     }
 
     fn update_parallelism(&self) {
@@ -597,6 +651,8 @@ impl Core {
         } else {
             tracing::warn!("worker {id} is gone");
             self.claims.retain(|h| h.claim.worker != id);
+            self.steady.worker_gone(&id);
+            self.publish_steady_stats();
             let lost: Vec<u64> = self
                 .jobs
                 .iter()
@@ -737,6 +793,7 @@ pub struct ZenohExecutor {
     token: Option<zenoh::liveliness::LivelinessToken>,
     local: Vec<Worker>,
     endpoint: Option<String>,
+    steady_stats: Arc<Mutex<SteadyStats>>,
 }
 
 impl std::fmt::Debug for Event {
@@ -788,6 +845,28 @@ impl ZenohExecutor {
                 "claim",
                 codec::decode_claim,
                 Event::Claim,
+                tx.clone(),
+            )
+            .map_err(z)?,
+        ));
+        entities.push(Box::new(
+            request_queryable(
+                &session,
+                keys::steady(&sweep),
+                "steady request",
+                codec::decode_steady_request,
+                Event::SteadyRequest,
+                tx.clone(),
+            )
+            .map_err(z)?,
+        ));
+        entities.push(Box::new(
+            request_queryable(
+                &session,
+                keys::steady_upload(&sweep),
+                "steady upload",
+                codec::decode_steady_upload,
+                Event::SteadyUpload,
                 tx.clone(),
             )
             .map_err(z)?,
@@ -867,7 +946,32 @@ impl ZenohExecutor {
 
         let parallelism = Arc::new(AtomicUsize::new(opts.parallelism.unwrap_or(1).max(1)));
         let live_workers = Arc::new(AtomicUsize::new(0));
+        let check_case = Arc::new(case.clone());
+        let steady = SteadyStore::open(
+            hash,
+            opts.steady_dir.clone(),
+            opts.steady_lease_timeout,
+            opts.steady_retry,
+            Box::new(move |f| {
+                flutter_engine::aeroelastic::tsd::check_steady_flow(
+                    &check_case,
+                    f.mach,
+                    &flutter_worker::steady::from_wire(f),
+                )
+                .map_err(|e| e.to_string())
+            }),
+        );
+        if steady.stats.loaded > 0 {
+            tracing::info!(
+                "sweep {}: {} steady flows loaded from the sweep directory",
+                opts.sweep,
+                steady.stats.loaded
+            );
+        }
+        let steady_stats = Arc::new(Mutex::new(steady.stats));
         let core = Core {
+            steady,
+            steady_stats: steady_stats.clone(),
             live_workers: live_workers.clone(),
             opts: opts.clone(),
             session: session.clone(),
@@ -914,7 +1018,13 @@ impl ZenohExecutor {
             token: Some(token),
             local: Vec::new(),
             endpoint: None,
+            steady_stats,
         })
+    }
+
+    /// The steady-flow counters so far (computed by workers, loaded, served, ...).
+    pub fn steady_stats(&self) -> SteadyStats {
+        self.steady_stats.lock().map(|s| *s).unwrap_or_default()
     }
 
     /// The embedded default: a peer session listening on 127.0.0.1 (a free port,
