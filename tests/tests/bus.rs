@@ -486,3 +486,183 @@ fn a_late_monitor_sees_a_running_job_from_step_0() {
     }
     assert_every_sample_once_in_order(&rec);
 }
+
+/// `cases/goland-transonic.toml` reduced for a test: coarse mesh, 300 steady steps,
+/// `machs` (the tests cut the record to 120 steps).
+fn small_transonic(dir: &std::path::Path, machs: &[f64]) -> flutter_proto::Case {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/goland-transonic.toml");
+    let text = std::fs::read_to_string(path).expect("reading cases/goland-transonic.toml");
+    let mut out = String::new();
+    let mut n = 0;
+    for line in text.lines() {
+        let t = line.trim_start();
+        let repl = if t.starts_with("grid =") {
+            Some("grid = \"coarse\"".to_string())
+        } else if t.starts_with("steady_max_steps") {
+            Some("steady_max_steps = 300".to_string())
+        } else if t.starts_with("cycles") {
+            Some("cycles = 1.0".to_string())
+        } else if t.starts_with("machs") {
+            Some(format!("machs = {machs:?}"))
+        } else {
+            None
+        };
+        match repl {
+            Some(r) => {
+                n += 1;
+                out.push_str(&r);
+            }
+            None => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    assert_eq!(n, 4, "goland-transonic.toml lost a line this test edits");
+    let p = dir.join("goland-transonic-small.toml");
+    std::fs::write(&p, out).expect("writing the test case");
+    flutter_proto::Case::from_file(&p).expect("the reduced transonic case parses")
+}
+
+/// Runs `tickets` on `ex` and returns the records by job id (bounded wait).
+fn run_tickets(
+    ex: &mut dyn Executor,
+    tickets: &[JobTicket],
+    timeout: Duration,
+) -> HashMap<u64, flutter_proto::RunRecord> {
+    for t in tickets {
+        ex.submit(t.clone()).expect("submit");
+    }
+    let t0 = Instant::now();
+    let mut out = HashMap::new();
+    while out.len() < tickets.len() {
+        assert!(t0.elapsed() < timeout, "runs not back within {timeout:?}");
+        let r = ex.next_done().expect("a finished run");
+        out.insert(r.job_id, r);
+    }
+    out
+}
+
+/// Lines of `log` that contain `pat`.
+fn count(log: &str, pat: &str) -> usize {
+    log.lines().filter(|l| l.contains(pat)).count()
+}
+
+/// 6: TSD jobs at two Mach numbers (two dynamic pressures each) through two worker
+/// processes: the steady flow of each Mach number is computed exactly once across both
+/// processes (coordinator counters and worker logs agree), every run equals the
+/// in-process run bit for bit (the steady state is transported exactly), and the
+/// flows persisted in the sweep directory are reused by a restarted coordinator with a
+/// fresh worker (no computation on the second run).
+#[test]
+fn tsd_steady_flow_is_computed_once_per_sweep_and_persisted() {
+    let _g = serial();
+    let dir = TempDir::new("steady");
+    let machs = [0.8, 0.85];
+    let case = small_transonic(dir.path(), &machs);
+    let model = flutter_engine::structure::modal_model(&case).expect("model");
+    let mut tickets = Vec::new();
+    for (mi, &m) in machs.iter().enumerate() {
+        for (k, q) in [4000.0, 9000.0].into_iter().enumerate() {
+            let spec =
+                flutter_engine::plan::run_spec(&case, &model, m, q, flutter_proto::AeroModel::Tsd)
+                    .expect("spec");
+            let spec = flutter_proto::RunSpec { steps: 120, ..spec };
+            tickets.push(JobTicket {
+                job_id: mi as u64 * 1000 + k as u64,
+                spec,
+            });
+        }
+    }
+    let t0 = Instant::now();
+    let mut local = flutter_coordinator::local::LocalExecutor::new(
+        Arc::new(case.clone()),
+        1,
+        flutter_engine::aeroelastic::RunContext::default(),
+    )
+    .expect("local executor");
+    let reference = run_tickets(&mut local, &tickets, Duration::from_secs(60));
+    drop(local);
+    let t_local = t0.elapsed();
+
+    let steady_dir = dir.path().join("steady");
+    let start = |sweep: &str| {
+        let (session, endpoint) = listening_peer();
+        let mut opts = BusOptions::new(sweep);
+        opts.stall_timeout = Duration::from_secs(20);
+        opts.steady_dir = Some(steady_dir.clone());
+        opts.steady_retry = Duration::from_millis(100);
+        let ex = ZenohExecutor::start(session, &case, opts).expect("coordinator");
+        (ex, endpoint)
+    };
+    let (ex, ep) = start("tsd-steady-1");
+    let a = spawn_worker(&ep, "s-a", 1);
+    let b = spawn_worker(&ep, "s-b", 1);
+    assert_eq!(ex.wait_for_workers(2, Duration::from_secs(20)), 2);
+    let t1 = Instant::now();
+    let tk = tickets.clone();
+    let (bus, ex) = bounded("the TSD jobs", Duration::from_secs(90), move || {
+        let mut ex = ex;
+        let out = run_tickets(&mut ex, &tk, Duration::from_secs(80));
+        (out, ex)
+    });
+    let t_bus = t1.elapsed();
+    let stats = ex.steady_stats();
+    ex.shutdown();
+    for t in &tickets {
+        assert_eq!(
+            bus[&t.job_id].outcome,
+            RunOutcome::Completed,
+            "job {}",
+            t.job_id
+        );
+        flutter_tests::assert_same_record(&reference[&t.job_id], &bus[&t.job_id]);
+    }
+    let logs = a.stderr() + &b.stderr();
+    eprintln!(
+        "steady: {stats}; leased {}, waits {}; local {:.2} s, bus {:.2} s",
+        stats.leased,
+        stats.waits,
+        t_local.as_secs_f64(),
+        t_bus.as_secs_f64()
+    );
+    assert_eq!(
+        stats.leased, 2,
+        "one computation per Mach number: {stats:?}"
+    );
+    assert_eq!(stats.stored, 2, "{stats:?}");
+    assert_eq!((stats.duplicates, stats.refused, stats.loaded), (0, 0, 0));
+    assert_eq!(count(&logs, "computed here"), 2, "{logs}");
+    assert_eq!(count(&logs, "the run computes it"), 0, "{logs}");
+    for m in machs {
+        assert_eq!(
+            count(&logs, &format!("steady flow of M {m} computed here")),
+            1
+        );
+    }
+    drop((a, b));
+
+    // The restart: a new coordinator on the same directory and a fresh worker process.
+    let (ex, ep) = start("tsd-steady-2");
+    let c = spawn_worker(&ep, "s-c", 1);
+    assert_eq!(ex.wait_for_workers(1, Duration::from_secs(20)), 1);
+    assert_eq!(ex.steady_stats().loaded, 2);
+    let again = [tickets[0].clone(), tickets[3].clone()];
+    let (bus2, ex) = bounded("the resumed TSD jobs", Duration::from_secs(60), move || {
+        let mut ex = ex;
+        let out = run_tickets(&mut ex, &again, Duration::from_secs(50));
+        (out, ex)
+    });
+    let stats2 = ex.steady_stats();
+    ex.shutdown();
+    for r in bus2.values() {
+        flutter_tests::assert_same_record(&reference[&r.job_id], r);
+    }
+    let log_c = c.stderr();
+    assert_eq!(
+        (stats2.leased, stats2.stored, stats2.served),
+        (0, 0, 2),
+        "{stats2:?}"
+    );
+    assert_eq!(count(&log_c, "computed here"), 0, "{log_c}");
+    assert_eq!(count(&log_c, "received from the coordinator"), 2, "{log_c}");
+}

@@ -480,7 +480,11 @@ mod tests {
         std::fs::write(&p9, b).unwrap();
         // A file of another case, and a file of 0.8 named as 0.7.
         std::fs::write(dir.join(file_name(CASE + 1, 0.8)), b"junk").unwrap();
-        std::fs::copy(dir.join(file_name(CASE, 0.8)), dir.join(file_name(CASE, 0.7))).unwrap();
+        std::fs::copy(
+            dir.join(file_name(CASE, 0.8)),
+            dir.join(file_name(CASE, 0.7)),
+        )
+        .unwrap();
         let mut r = store(Some(dir.clone()));
         assert_eq!(r.stats.loaded, 1);
         assert_eq!(r.stats.refused, 2, "the corrupt and the misnamed file");

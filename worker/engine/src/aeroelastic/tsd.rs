@@ -699,7 +699,8 @@ steady_tolerance = 1e-3
             ControlFlow::Continue(())
         };
         run(&c, &model, &spec, &given, &mut sink_b).unwrap();
-        let bits = |v: &Vec<Vec<f64>>| -> Vec<u64> { v.iter().flatten().map(|x| x.to_bits()).collect() };
+        let bits =
+            |v: &Vec<Vec<f64>>| -> Vec<u64> { v.iter().flatten().map(|x| x.to_bits()).collect() };
         assert_eq!(bits(&a), bits(&b));
     }
 
@@ -713,7 +714,9 @@ steady_tolerance = 1e-3
         let flow = steady_flow(&c, &spec, 1).unwrap();
         let mut other = c.clone();
         other.planform.semispan_m *= 1.5;
-        let e = check_steady_flow(&other, 0.5, &flow).unwrap_err().to_string();
+        let e = check_steady_flow(&other, 0.5, &flow)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("steady.grid_fingerprint"), "{e}");
         let e = check_steady_flow(&c, 0.6, &flow).unwrap_err().to_string();
         assert!(e.contains("steady.state") && e.contains("Mach"), "{e}");
@@ -727,34 +730,6 @@ steady_tolerance = 1e-3
             t.state.truncate(cut);
             let e = check_steady_flow(&c, 0.5, &t).unwrap_err().to_string();
             assert!(e.contains("steady.state"), "cut {cut}: {e}");
-        }
-    }
-
-    /// Measurement only (run with --ignored --nocapture): steady solve time and state
-    /// size on the coarse and paper meshes of cases/goland-transonic.toml at M 0.85.
-    #[test]
-    #[ignore]
-    fn measure_steady_flow_cost() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/goland-transonic.toml");
-        for grid in ["coarse", "paper"] {
-            let mut c = Case::from_file(path).unwrap();
-            c.tsd.grid = grid.into();
-            let model = crate::structure::modal_model(&c).unwrap();
-            let spec = run_spec(&c, &model, 0.85, 2000.0, AeroModel::Tsd).unwrap();
-            let t0 = std::time::Instant::now();
-            let flow = steady_flow(&c, &spec, 1).unwrap();
-            let t1 = t0.elapsed();
-            let t2 = std::time::Instant::now();
-            check_steady_flow(&c, 0.85, &flow).unwrap();
-            eprintln!(
-                "{grid}: state {} bytes, steady {:.2} s ({} steps, converged {}), check {:.3} s, {} dynamic steps",
-                flow.state.len(),
-                t1.as_secs_f64(),
-                flow.report.steps,
-                flow.report.converged,
-                t2.elapsed().as_secs_f64(),
-                spec.steps
-            );
         }
     }
 
