@@ -47,8 +47,9 @@ pub fn engine_ending(r: Result<RunEnd, RunError>) -> Ending {
 }
 
 /// The production runner: `flutter_engine::aeroelastic::run_point_ctx` with a context
-/// shared by the worker's slots (so the steady flowfield of a Mach number is computed
-/// once per process).
+/// shared by the worker's slots. Its steady cache is filled by the service from the
+/// coordinator before a TSD run (so the steady flowfield of a Mach number is computed
+/// once per sweep), or by the run itself if the coordinator does not provide it.
 #[derive(Debug, Clone, Default)]
 pub struct EngineRunner {
     pub ctx: RunContext,

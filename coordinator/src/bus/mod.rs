@@ -12,6 +12,9 @@
 //!   worker's liveliness token goes away or no message arrives for `stall_timeout`;
 //!   after `max_attempts` lost attempts the run comes back as [`RunOutcome::Failed`];
 //! * final results are queries on `keys::done`, acknowledged idempotently;
+//! * steady TSD flows are served, leased for computation and stored (and persisted
+//!   in [`BusOptions::steady_dir`]) by [`steady::SteadyStore`] on `keys::steady` and
+//!   `keys::steady_upload`, so each is computed once per sweep;
 //! * the coordinator's own token `keys::coord_token` tells workers it is alive;
 //! * a [`MonitorView`] is published a few times a second (CongestionControl::Drop) and
 //!   each active run's samples so far are served on `keys::history`.
