@@ -113,7 +113,23 @@ struct Shared {
     state: Mutex<State>,
     wake: Condvar,
     cases: Mutex<HashMap<u64, Arc<Case>>>,
+    /// Steady flows (case hash, Mach bits) one of this process's slots is computing.
+    steady_inflight: Mutex<BTreeSet<(u64, u64)>>,
     finished: AtomicU64,
+}
+
+/// Marks a steady flow as being computed by this process while it lives.
+struct InFlight<'a> {
+    set: &'a Mutex<BTreeSet<(u64, u64)>>,
+    key: (u64, u64),
+}
+
+impl Drop for InFlight<'_> {
+    fn drop(&mut self) {
+        if let Ok(mut s) = self.set.lock() {
+            s.remove(&self.key);
+        }
+    }
 }
 
 impl std::fmt::Debug for dyn Runner {
@@ -227,6 +243,7 @@ impl Worker {
             state: Mutex::new(State::default()),
             wake: Condvar::new(),
             cases: Mutex::new(HashMap::new()),
+            steady_inflight: Mutex::new(BTreeSet::new()),
             finished: AtomicU64::new(0),
         });
 
@@ -772,12 +789,32 @@ fn ensure_steady(
             Err(e) => tracing::warn!("steady flow of M {mach}: upload failed: {e}"),
         }
     };
+    let key = (job.case_hash, mach.to_bits());
+    let claim_inflight = || -> Option<InFlight<'_>> {
+        let mut set = sh.steady_inflight.lock().ok()?;
+        set.insert(key).then_some(InFlight {
+            set: &sh.steady_inflight,
+            key,
+        })
+    };
     loop {
         if ctx.steady.get(case, mach).is_some() {
             return; // this process has it (e.g. a sibling slot computed it)
         }
         if ctl.cancel.load(Ordering::Relaxed) || sh.stopping() || !sh.live(&job.sweep) {
             return;
+        }
+        if sh
+            .steady_inflight
+            .lock()
+            .map(|s| s.contains(&key))
+            .unwrap_or(false)
+        {
+            // A sibling slot of this process is computing it: wait for our own cache.
+            if Instant::now() > deadline || !pause(sh, job, sink, Duration::from_millis(100)) {
+                return;
+            }
+            continue;
         }
         let reply = get_one(
             sh,
@@ -819,6 +856,9 @@ fn ensure_steady(
                 return;
             }
             Ok(SteadyReply::Compute) => {
+                let Some(_guard) = claim_inflight() else {
+                    continue; // a sibling slot took it just now
+                };
                 if let Some(f) = compute("leased by the coordinator") {
                     upload(&f);
                 }
@@ -827,30 +867,41 @@ fn ensure_steady(
             Ok(SteadyReply::Wait { retry_ms }) => {
                 let delay = Duration::from_millis(retry_ms as u64);
                 if Instant::now() + delay > deadline {
+                    let Some(_guard) = claim_inflight() else {
+                        continue;
+                    };
                     if let Some(f) = compute("waited too long for another worker") {
                         upload(&f);
                     }
                     return;
                 }
-                // A heartbeat: the coordinator hears from this run while it waits.
-                let p = Progress {
-                    job_id: job.job_id,
-                    attempt: job.attempt,
-                    worker: sh.id.clone(),
-                    phase: Phase::Started,
-                    step: 0,
-                    total_steps: job.spec.steps,
-                };
-                if !sink.put(&Message::Progress(p)) {
+                if !pause(sh, job, sink, delay) {
                     return;
-                }
-                let until = Instant::now() + delay;
-                while Instant::now() < until && !sh.stopping() {
-                    std::thread::sleep((until - Instant::now()).min(Duration::from_millis(50)));
                 }
             }
         }
     }
+}
+
+/// Sends a heartbeat on the run's stream (so the coordinator hears from a run that
+/// waits for its steady flow) and sleeps `delay`; false if the stream failed.
+fn pause(sh: &Shared, job: &Job, sink: &mut StreamSink<'_>, delay: Duration) -> bool {
+    let p = Progress {
+        job_id: job.job_id,
+        attempt: job.attempt,
+        worker: sh.id.clone(),
+        phase: Phase::Started,
+        step: 0,
+        total_steps: job.spec.steps,
+    };
+    if !sink.put(&Message::Progress(p)) {
+        return false;
+    }
+    let until = Instant::now() + delay;
+    while Instant::now() < until && !sh.stopping() {
+        std::thread::sleep((until - Instant::now()).min(Duration::from_millis(50)));
+    }
+    true
 }
 
 /// Sends the final result as a query until the coordinator acknowledges it, the

@@ -550,6 +550,12 @@ impl Core {
             }
         };
         reply(&q, &ack(Verdict::Accepted));
+        let (worker, mach) = (r.worker.clone(), j.ticket.spec.mach);
+        self.steady.release(&worker, self.case_hash, mach);
+        self.publish_steady_stats();
+        let Some(j) = self.jobs.get_mut(&r.job_id) else {
+            return;
+        };
         let JobState::Leased(l) =
             std::mem::replace(&mut j.state, JobState::Done { attempt: r.attempt })
         else {

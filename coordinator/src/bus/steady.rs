@@ -315,6 +315,18 @@ impl SteadyStore {
         self.stats.released += n;
     }
 
+    /// Releases `worker`'s lease of (`case_hash`, `mach`), if it holds it: its run at
+    /// that Mach number has ended, so it is not computing the flow any more (its
+    /// steady solve failed, or its upload was lost); the next asker computes it.
+    pub fn release(&mut self, worker: &str, case_hash: u64, mach: f64) {
+        let key = (case_hash, mach.to_bits());
+        if matches!(self.slots.get(&key), Some(Slot::Leased { worker: w, .. }) if w == worker) {
+            self.slots.remove(&key);
+            self.stats.released += 1;
+            tracing::warn!("steady flow of M {mach}: the lease of {worker} ended with its run");
+        }
+    }
+
     /// Whether the flow of (`case_hash`, `mach`) is ready.
     pub fn is_ready(&self, case_hash: u64, mach: f64) -> bool {
         matches!(
@@ -433,6 +445,16 @@ mod tests {
         assert!(s.is_ready(CASE, 0.8));
         s.worker_gone("c"); // holds nothing any more
         assert_eq!(s.stats.released, 1);
+        // A lease whose holder's run ended without an upload is released; releasing
+        // a ready key or another worker's lease changes nothing.
+        assert_eq!(s.request("d", CASE, 0.9, t11), Ok(SteadyReply::Compute));
+        s.release("e", CASE, 0.9);
+        s.release("d", CASE, 0.8);
+        assert_eq!(s.stats.released, 1);
+        s.release("d", CASE, 0.9);
+        assert_eq!(s.stats.released, 2);
+        assert_eq!(s.request("e", CASE, 0.9, t11), Ok(SteadyReply::Compute));
+        assert!(s.is_ready(CASE, 0.8));
     }
 
     /// An invalid upload (another mesh, another case) is refused with the field named
