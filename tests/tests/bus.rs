@@ -143,13 +143,18 @@ fn sigkill_of_a_worker_mid_run_reruns_its_job_and_keeps_the_boundary() {
         ex.shutdown();
         out
     });
-    // Kill k-a as soon as the view shows it part-way through a run.
+    // Kill k-a as soon as the view shows it in the first third of a run: the view is
+    // up to one interval old, and on a loaded machine the kill itself takes a while,
+    // so a run seen near its end may have finished (and been accepted) before the
+    // kill lands.
     let mut killed_job = None;
-    wait_until("k-a to be mid-run", Duration::from_secs(60), || {
+    wait_until("k-a to be early in a run", Duration::from_secs(60), || {
         let v = view.lock().unwrap().clone();
-        if let Some(r) =
-            v.and_then(|v| v.runs.into_iter().find(|r| r.worker == "k-a" && r.step > 0))
-        {
+        if let Some(r) = v.and_then(|v| {
+            v.runs
+                .into_iter()
+                .find(|r| r.worker == "k-a" && r.step > 0 && 3 * r.step < r.total_steps)
+        }) {
             killed_job = Some((r.job_id, r.step, r.total_steps));
             true
         } else {

@@ -162,10 +162,22 @@ pub fn solver_config(case: &Case, spec: &RunSpec, threads: usize) -> Result<TsdC
 
 fn tsd_err(e: TsdError, step: u64, dt_s: f64) -> RunError {
     match e {
-        TsdError::Diverged { .. } => RunError::Diverged {
+        // The solver counts its steps from the start of the steady solution; the run's
+        // step is the one that matters to the user, the solver's is kept for debugging.
+        TsdError::Diverged {
+            step: solver_step,
+            i,
+            j,
+            k,
+            what,
+            value,
+        } => RunError::Diverged {
             step,
             t_s: step as f64 * dt_s,
-            reason: e.to_string(),
+            reason: format!(
+                "TSD flow diverged at node (i, j, k) = ({i}, {j}, {k}): {what} = {value:.4} \
+                 (flow-solver step {solver_step}, counted from the start of the steady solution)"
+            ),
         },
         other => RunError::Aero(other.to_string()),
     }
