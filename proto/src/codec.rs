@@ -43,6 +43,7 @@ pub enum Kind {
     SweepStatus = 10,
     MonitorView = 11,
     Error = 12,
+    SurfaceFrame = 13,
 }
 
 impl Kind {
@@ -62,6 +63,7 @@ impl Kind {
             10 => SweepStatus,
             11 => MonitorView,
             12 => Error,
+            13 => SurfaceFrame,
             _ => return None,
         })
     }
@@ -80,6 +82,7 @@ impl Kind {
             Message::SweepStatus(_) => Kind::SweepStatus,
             Message::MonitorView(_) => Kind::MonitorView,
             Message::Error(_) => Kind::Error,
+            Message::SurfaceFrame(_) => Kind::SurfaceFrame,
         }
     }
 }
@@ -201,6 +204,7 @@ fn body_of(m: &Message) -> Result<Vec<u8>, bincode::error::EncodeError> {
         Message::SweepStatus(x) => bincode::serde::encode_to_vec(x, c),
         Message::MonitorView(x) => bincode::serde::encode_to_vec(x, c),
         Message::Error(x) => bincode::serde::encode_to_vec(x, c),
+        Message::SurfaceFrame(x) => bincode::serde::encode_to_vec(x, c),
     }
 }
 
@@ -308,6 +312,7 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
         Kind::SweepStatus => Message::SweepStatus(body(kind, b)?),
         Kind::MonitorView => Message::MonitorView(body(kind, b)?),
         Kind::Error => Message::Error(body(kind, b)?),
+        Kind::SurfaceFrame => Message::SurfaceFrame(Box::new(body(kind, b)?)),
     };
     m.validate()
         .map_err(|error| DecodeError::Invalid { kind, error })?;
@@ -372,6 +377,9 @@ typed_decoder!(
 typed_decoder!(
     /// Decodes a frame that must be a [`wire::SampleBatch`].
     decode_sample_batch, SampleBatch, wire::SampleBatch);
+typed_decoder!(
+    /// Decodes a frame that must be a [`wire::SurfaceFrame`].
+    decode_surface_frame, SurfaceFrame, Box<wire::SurfaceFrame>);
 
 #[cfg(test)]
 mod tests {
@@ -589,7 +597,40 @@ mod tests {
                 code: ErrorCode::NotFound,
                 message: "no case 00ab".into(),
             }),
+            Message::SurfaceFrame(Box::new(surface())),
         ]
+    }
+
+    /// A small surface frame: 3 rows of 5 points, dcp = cp_lower - cp_upper.
+    fn surface() -> SurfaceFrame {
+        let (nx, ny) = (5usize, 3usize);
+        let mut f = SurfaceFrame {
+            sweep: "goland-1".into(),
+            job_id: 7,
+            attempt: 2,
+            mach: 0.8,
+            q_pa: 12_000.0,
+            step: 40,
+            t_s: 0.04,
+            q: vec![0.01, -0.002, 0.0],
+            chordwise: nx as u32,
+            ..SurfaceFrame::default()
+        };
+        for j in 0..ny {
+            for i in 0..nx {
+                let xi = (i as f32 + 0.5) / nx as f32;
+                let cu = -0.5 * (1.0 - xi);
+                let cl = 0.25 * (1.0 - xi);
+                f.x_m.push(1.8288 * xi);
+                f.y_m.push(2.0 * j as f32 + 1.0);
+                f.chord_fraction.push(xi);
+                f.cp_upper.push(cu);
+                f.cp_lower.push(cl);
+                f.dcp.push(cl - cu);
+                f.deflection_m.push(0.01 * j as f32);
+            }
+        }
+        f
     }
 
     #[test]
@@ -602,8 +643,8 @@ mod tests {
             assert_eq!(decode(&bytes).unwrap(), *m, "{}", m.kind_name());
             kinds.insert(bytes[6]);
         }
-        // All 12 kinds are exercised.
-        assert_eq!(kinds.len(), 12);
+        // All 13 kinds are exercised.
+        assert_eq!(kinds.len(), 13);
     }
 
     #[test]
@@ -865,6 +906,61 @@ mod tests {
         let mut b = batch();
         b.modes = 1000;
         assert_eq!(refused_field(Message::SampleBatch(b)), "batch.modes");
+    }
+
+    #[test]
+    fn absurd_surface_frames_are_refused() {
+        let with = |f: &dyn Fn(&mut SurfaceFrame)| {
+            let mut s = surface();
+            f(&mut s);
+            refused_field(Message::SurfaceFrame(Box::new(s)))
+        };
+        assert_eq!(
+            with(&|s| {
+                s.dcp.pop();
+            }),
+            "surface.dcp"
+        );
+        assert_eq!(with(&|s| s.cp_upper[3] = f32::NAN), "surface.cp_upper[3]");
+        assert_eq!(
+            with(&|s| s.deflection_m[0] = f32::INFINITY),
+            "surface.deflection_m[0]"
+        );
+        assert_eq!(with(&|s| s.chordwise = 4), "surface.chordwise");
+        assert_eq!(with(&|s| s.chordwise = 0), "surface.chordwise");
+        assert_eq!(with(&|s| s.q.clear()), "surface.q");
+        assert_eq!(with(&|s| s.q[1] = f64::NAN), "surface.q[1]");
+        assert_eq!(with(&|s| s.t_s = f64::NAN), "surface.t_s");
+        assert_eq!(with(&|s| s.attempt = 0), "surface.attempt");
+        assert_eq!(with(&|s| s.sweep = "a/b".into()), "surface.sweep");
+        let too_many = limits::MAX_SURFACE_POINTS + 1;
+        assert_eq!(
+            with(&|s| {
+                for v in [
+                    &mut s.x_m,
+                    &mut s.y_m,
+                    &mut s.chord_fraction,
+                    &mut s.cp_upper,
+                    &mut s.cp_lower,
+                    &mut s.dcp,
+                    &mut s.deflection_m,
+                ] {
+                    v.resize(too_many, 0.0);
+                }
+                s.chordwise = 1;
+            }),
+            "surface.x_m"
+        );
+        // The helpers: 3 rows, tip deflection = the outermost row's 0.02 m.
+        let s = surface();
+        assert_eq!((s.points(), s.rows()), (15, 3));
+        assert!((s.tip_deflection_m() - 0.02).abs() < 1e-7);
+        let b = encode(&Message::SurfaceFrame(Box::new(s.clone()))).unwrap();
+        assert_eq!(*decode_surface_frame(&b).unwrap(), s);
+        assert!(matches!(
+            decode_sample_batch(&b),
+            Err(DecodeError::WrongKind { .. })
+        ));
     }
 
     #[test]

@@ -22,11 +22,21 @@
 //!   flutter/<sweep>/cancel                     coordinator -> workers: Cancel
 //!   flutter/<sweep>/view                       coordinator -> monitors: MonitorView (Drop)
 //!   flutter/<sweep>/status                     coordinator -> monitors: SweepStatus (Drop)
+//!   flutter/<sweep>/surface/<job>              worker -> monitors: SurfaceFrame of TSD runs
+//!                                              (Drop, Priority::DataLow; zenoh-ext
+//!                                              AdvancedPublisher caching the last frame)
+//!
+//! zenoh-ext keys of the surface publisher (declared by zenoh-ext, not by this crate)
+//!   flutter/<sweep>/surface/<job>/@adv/pub/<zid>/<eid>/_
+//!                                              queryable of its one-frame cache and its
+//!                                              liveliness token: an AdvancedSubscriber
+//!                                              with history gets the latest frame at once
 //! ```
 //!
-//! Monitors subscribe only to `view` and `status` (and query `history`): they never
-//! match the `run/**` sample streams, so a slow monitor cannot throttle a worker's
-//! blocking publisher. `<sweep>` and `<worker>` are single key chunks checked by
+//! Monitors subscribe only to `view`, `status` and `surface/*` (and query `history`):
+//! they never match the `run/**` sample streams, so a slow monitor cannot throttle a
+//! worker's blocking publisher; the surface frames are published with
+//! CongestionControl::Drop, so a slow monitor loses frames instead. `<sweep>` and `<worker>` are single key chunks checked by
 //! [`check_chunk`]; `coord` and `workers` are reserved and cannot be sweep ids.
 
 /// Root of every key.
@@ -176,6 +186,27 @@ pub fn status(sweep: &str) -> String {
 pub fn status_all() -> String {
     format!("{ROOT}/*/status")
 }
+/// Surface-pressure frames of run `job` of `sweep` (every attempt).
+pub fn surface(sweep: &str, job: u64) -> String {
+    format!("{ROOT}/{sweep}/surface/{job}")
+}
+/// Surface-pressure frames of every run of `sweep`.
+pub fn surface_all(sweep: &str) -> String {
+    format!("{ROOT}/{sweep}/surface/*")
+}
+/// Surface-pressure frames of every run of every sweep.
+pub fn surfaces_all() -> String {
+    format!("{ROOT}/*/surface/*")
+}
+/// The job id of a surface key.
+pub fn job_of_surface(key: &str) -> Option<u64> {
+    let rest = key.strip_prefix(ROOT)?.strip_prefix('/')?;
+    let mut parts = rest.split('/');
+    let (_sweep, kind, job) = (parts.next()?, parts.next()?, parts.next()?);
+    (kind == "surface" && parts.next().is_none())
+        .then(|| job.parse().ok())
+        .flatten()
+}
 /// The sweep id of any ordinary key `flutter/<sweep>/...`.
 pub fn sweep_of_key(key: &str) -> Option<&str> {
     let rest = key.strip_prefix(ROOT)?.strip_prefix('/')?;
@@ -210,5 +241,12 @@ mod tests {
         assert_eq!(sweep_of_key(&run_stream("s7", 3, 2)), Some("s7"));
         assert_eq!(run_stream("s", 3, 2), "flutter/s/run/3/2/q");
         assert_eq!(case("s", 0xab), "flutter/s/case/00000000000000ab");
+        assert_eq!(surface("s", 9), "flutter/s/surface/9");
+        assert_eq!(job_of_surface(&surface("s", 9)), Some(9));
+        assert_eq!(job_of_surface("flutter/s/surface/9/@adv/pub/x/1/_"), None);
+        assert_eq!(job_of_surface(&history("s", 9)), None);
+        assert_eq!(sweep_of_key(&surface("s3", 9)), Some("s3"));
+        // Monitors' surface subscriptions never match a worker's sample stream.
+        assert!(!run_stream("s", 9, 1).starts_with(&surface_all("s").replace('*', "")));
     }
 }

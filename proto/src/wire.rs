@@ -12,6 +12,8 @@
 //! 3. The worker streams [`Progress`] and [`SampleBatch`] messages (sequence numbers
 //!    from 0) on the run's stream key, then sends the [`RunResult`] as a query whose
 //!    [`ResultAck`] reply acknowledges it; it retries until acknowledged.
+//! 4. At a lower rate a TSD run also publishes [`SurfaceFrame`]s (the pressures on the
+//!    moving wing) for monitors, on a key of their own outside the run's stream.
 
 use crate::case::{limits as case_limits, Case, Section, Structure};
 use crate::job::RunSpec;
@@ -42,6 +44,9 @@ pub mod limits {
     pub const MAX_SLOTS: u32 = 4096;
     /// Most attempts of one job.
     pub const MAX_ATTEMPT: u32 = 1000;
+    /// Most wing points of one [`super::SurfaceFrame`] (the "fine" TSD mesh has
+    /// 59 x 24 = 1416; at 28 bytes a point the limit is a 1.8 MB frame).
+    pub const MAX_SURFACE_POINTS: usize = 65_536;
 }
 
 /// A refused message or case: which field, which value, why.
@@ -967,6 +972,141 @@ impl MonitorView {
     }
 }
 
+/// Surface pressures and deflection of a TSD run at one time step, for monitors
+/// (published on `keys::surface(sweep, job)` every `--surface-every` steps, with
+/// CongestionControl::Drop: a monitor may miss frames, a run never waits for one).
+///
+/// Per wing point p = j * `chordwise` + i (i from the leading edge along a chordwise
+/// row, j from the root), the solver's wing cells. The per-point arrays are `f32`:
+/// seven significant digits are ample for drawing and halve the frame (28 bytes a
+/// point: 8.0 kB on the coarse mesh, 17.5 kB on the paper mesh); `q`, `t_s` and the
+/// flow values stay `f64`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SurfaceFrame {
+    /// Sweep the run belongs to.
+    pub sweep: String,
+    pub job_id: u64,
+    pub attempt: u32,
+    /// Free-stream Mach number of the run.
+    pub mach: f64,
+    /// Dynamic pressure of the run, Pa.
+    pub q_pa: f64,
+    /// Time-step index of the snapshot.
+    pub step: u64,
+    /// Time since the start of the run, s.
+    pub t_s: f64,
+    /// Generalised displacements at this step, one per mode.
+    pub q: Vec<f64>,
+    /// Wing points per chordwise row (the point count is a multiple of it).
+    pub chordwise: u32,
+    /// Streamwise position of each point from the root leading edge, m.
+    pub x_m: Vec<f32>,
+    /// Spanwise position of each point from the root, m.
+    pub y_m: Vec<f32>,
+    /// Chordwise position of each point as a fraction of the local chord from the
+    /// leading edge (0 to 1).
+    pub chord_fraction: Vec<f32>,
+    /// Upper-surface pressure coefficient (dimensionless).
+    pub cp_upper: Vec<f32>,
+    /// Lower-surface pressure coefficient (dimensionless).
+    pub cp_lower: Vec<f32>,
+    /// Lifting pressure coefficient Cp_lower - Cp_upper (positive up).
+    pub dcp: Vec<f32>,
+    /// Elastic deflection sum_i phi_i q_i, m, positive up.
+    pub deflection_m: Vec<f32>,
+}
+
+impl SurfaceFrame {
+    /// Number of wing points.
+    pub fn points(&self) -> usize {
+        self.x_m.len()
+    }
+    /// Number of chordwise rows (span stations).
+    pub fn rows(&self) -> usize {
+        if self.chordwise == 0 {
+            0
+        } else {
+            self.points() / self.chordwise as usize
+        }
+    }
+    /// Mean deflection of the outermost chordwise row, m (the tip deflection shown by
+    /// monitors); 0 for an empty frame.
+    pub fn tip_deflection_m(&self) -> f64 {
+        let nx = self.chordwise as usize;
+        let n = self.deflection_m.len();
+        if nx == 0 || n < nx {
+            return 0.0;
+        }
+        self.deflection_m[n - nx..]
+            .iter()
+            .map(|&x| x as f64)
+            .sum::<f64>()
+            / nx as f64
+    }
+    pub fn validate(&self) -> VResult {
+        sweep_id("surface.sweep", &self.sweep)?;
+        attempt("surface.attempt", self.attempt)?;
+        range("surface.mach", self.mach, 0.0, 0.99)?;
+        range("surface.q_pa", self.q_pa, 0.0, 1e9)?;
+        if self.step > limits::MAX_STEPS {
+            return Err(bad("surface.step", self.step, "beyond the step limit"));
+        }
+        range("surface.t_s", self.t_s, 0.0, 1e9)?;
+        let m = self.q.len();
+        if m == 0 || m > limits::MAX_MODES {
+            return Err(bad(
+                "surface.q",
+                format!("{m} values"),
+                format!("give one value per mode, 1 to {} modes", limits::MAX_MODES),
+            ));
+        }
+        for (i, x) in self.q.iter().enumerate() {
+            finite(&format!("surface.q[{i}]"), *x)?;
+        }
+        let n = self.x_m.len();
+        if n == 0 || n > limits::MAX_SURFACE_POINTS {
+            return Err(bad(
+                "surface.x_m",
+                format!("{n} points"),
+                format!("1 to {} wing points", limits::MAX_SURFACE_POINTS),
+            ));
+        }
+        let nx = self.chordwise as usize;
+        if nx == 0 || n % nx != 0 {
+            return Err(bad(
+                "surface.chordwise",
+                self.chordwise,
+                format!("must divide the point count ({n}) into chordwise rows"),
+            ));
+        }
+        for (name, v) in [
+            ("x_m", &self.x_m),
+            ("y_m", &self.y_m),
+            ("chord_fraction", &self.chord_fraction),
+            ("cp_upper", &self.cp_upper),
+            ("cp_lower", &self.cp_lower),
+            ("dcp", &self.dcp),
+            ("deflection_m", &self.deflection_m),
+        ] {
+            if v.len() != n {
+                return Err(bad(
+                    format!("surface.{name}"),
+                    format!("{} values", v.len()),
+                    format!("must have one per wing point ({n}, as x_m)"),
+                ));
+            }
+            if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(bad(
+                    format!("surface.{name}[{i}]"),
+                    x,
+                    "must be a finite number",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What went wrong, as a reply to a query that could not be served.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ErrorCode {
@@ -1008,6 +1148,7 @@ pub enum Message {
     SweepStatus(SweepStatus),
     MonitorView(MonitorView),
     Error(WireError),
+    SurfaceFrame(Box<SurfaceFrame>),
 }
 
 impl Message {
@@ -1027,6 +1168,7 @@ impl Message {
             Message::SweepStatus(m) => m.validate(),
             Message::MonitorView(m) => m.validate(),
             Message::Error(m) => m.validate(),
+            Message::SurfaceFrame(m) => m.validate(),
         }
     }
     /// Name of the variant, for errors.
@@ -1044,6 +1186,7 @@ impl Message {
             Message::SweepStatus(_) => "SweepStatus",
             Message::MonitorView(_) => "MonitorView",
             Message::Error(_) => "Error",
+            Message::SurfaceFrame(_) => "SurfaceFrame",
         }
     }
 }
