@@ -100,6 +100,12 @@ enum Command {
         /// Stop after this many seconds (default: until interrupted).
         #[arg(long)]
         seconds: Option<f64>,
+        /// Draw the latest surface-pressure frame of every TSD run into DIR:
+        /// <job>-surface.svg (upper-surface -Cp and dCp along the chord at four span
+        /// stations) and <job>-surface.csv, rewritten at most every 0.5 s per job
+        /// (under DIR/<sweep>/ without --sweep).
+        #[arg(long, value_name = "DIR")]
+        surface_out: Option<PathBuf>,
     },
     /// Steady (static rigid) transonic flow by the TSD solver: loads, Cp, shock positions.
     Steady(flutter_coordinator::tsd_cmd::SteadyArgs),
@@ -177,7 +183,14 @@ fn main() -> ExitCode {
             zenoh_config,
             sweep,
             seconds,
-        } => flutter_coordinator::service::monitor(&connect, zenoh_config, sweep, seconds),
+            surface_out,
+        } => flutter_coordinator::service::monitor(
+            &connect,
+            zenoh_config,
+            sweep,
+            seconds,
+            surface_out,
+        ),
         Command::Steady(a) => flutter_coordinator::tsd_cmd::steady(&a),
         Command::Forced(a) => flutter_coordinator::tsd_cmd::forced(&a),
         Command::Static {

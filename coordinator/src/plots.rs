@@ -1,6 +1,8 @@
 //! The sweep's SVG plots: damping and frequency against Q per Mach number, the boundary
 //! against Mach with the linear p-k curve beside it, and the bracketing runs' time
-//! histories with the fitted model overlaid (the seed paper's Figs. 2 and 3).
+//! histories with the fitted model overlaid (the seed paper's Figs. 2 and 3); and the
+//! chordwise surface-pressure panels shared by `flutter seed history` (Figs. 4-5) and
+//! `flutter monitor --surface-out` ([`SurfaceGrid`], [`surface_frame_figure`]).
 
 use crate::driver::MachOutcome;
 use crate::output::{write_file, Boundary};
@@ -9,7 +11,10 @@ use flutter_analysis::evaluate::RunFit;
 use flutter_analysis::identify::Identification;
 use flutter_analysis::report::svg::{Figure, Marker, Plot, Series};
 use flutter_analysis::report::DAMPING_CONVENTION_NOTE;
+use flutter_engine::aero::tsd::WingPoint;
+use flutter_proto::wire::SurfaceFrame;
 use flutter_proto::{Case, RunRecord};
+use std::fmt::Write as _;
 use std::path::Path;
 
 /// Writes every plot of a sweep into `out`.
@@ -196,4 +201,175 @@ pub fn history_figure(title: &str, runs: &[&(RunRecord, RunFit)]) -> String {
             .to_svg(900, 320 * rows as u32),
         Err(_) => String::new(),
     }
+}
+
+// ------------------------------------------------------------ surface pressures
+
+/// The span stations of the surface-pressure panels (the seed paper's Figs. 4-5), as
+/// fractions of the wing's chordwise rows.
+pub const SURFACE_STATIONS: [f64; 4] = [0.1, 0.4, 0.7, 0.95];
+
+/// The wing points of a TSD solution as the surface plots need them, point
+/// p = j * `chordwise` + i (row j from the root, i from the leading edge).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceGrid {
+    /// Chordwise position of each point, fraction of the local chord.
+    pub chord_fraction: Vec<f64>,
+    /// Spanwise position of each point, m.
+    pub y_m: Vec<f64>,
+    /// Points per chordwise row.
+    pub chordwise: usize,
+}
+
+impl SurfaceGrid {
+    /// From the solver's wing points (a row is the run of points at one station).
+    pub fn from_wing_points(pts: &[WingPoint]) -> SurfaceGrid {
+        let chordwise = pts
+            .first()
+            .map_or(0, |p0| pts.iter().take_while(|p| p.eta == p0.eta).count());
+        SurfaceGrid {
+            chord_fraction: pts.iter().map(|p| p.xi).collect(),
+            y_m: pts.iter().map(|p| p.y_m).collect(),
+            chordwise,
+        }
+    }
+    /// From a bus frame.
+    pub fn from_frame(f: &SurfaceFrame) -> SurfaceGrid {
+        SurfaceGrid {
+            chord_fraction: f.chord_fraction.iter().map(|&x| x as f64).collect(),
+            y_m: f.y_m.iter().map(|&x| x as f64).collect(),
+            chordwise: f.chordwise as usize,
+        }
+    }
+    /// Number of chordwise rows.
+    pub fn rows(&self) -> usize {
+        if self.chordwise == 0 {
+            0
+        } else {
+            self.y_m.len() / self.chordwise
+        }
+    }
+    /// The rows at `fractions` of the row count.
+    pub fn stations(&self, fractions: &[f64]) -> Vec<usize> {
+        let ny = self.rows();
+        fractions
+            .iter()
+            .map(|f| ((f * ny as f64) as usize).min(ny.saturating_sub(1)))
+            .collect()
+    }
+    /// Span position of row `j`, m.
+    pub fn row_y_m(&self, j: usize) -> f64 {
+        self.y_m[j * self.chordwise]
+    }
+    /// (chord fraction, `sign` x value) along row `j`.
+    pub fn chordwise_line(&self, j: usize, values: &[f64], sign: f64) -> Vec<(f64, f64)> {
+        let r = j * self.chordwise..(j + 1) * self.chordwise;
+        self.chord_fraction[r.clone()]
+            .iter()
+            .zip(&values[r])
+            .map(|(&x, &v)| (x, sign * v))
+            .collect()
+    }
+    /// Mean of `values` over the outermost row (e.g. the tip deflection).
+    pub fn tip_mean(&self, values: &[f64]) -> f64 {
+        let nx = self.chordwise;
+        if nx == 0 || values.len() < nx {
+            return 0.0;
+        }
+        values[values.len() - nx..].iter().sum::<f64>() / nx as f64
+    }
+    /// A chordwise panel of row `j`: `what` along the chord, one line per curve
+    /// (legend, colour, values per point), each multiplied by `sign` (-1 draws -Cp).
+    pub fn chordwise_panel(
+        &self,
+        j: usize,
+        what: &str,
+        y_label: &str,
+        semispan_m: Option<f64>,
+        sign: f64,
+        curves: &[(String, &str, &[f64])],
+    ) -> Plot {
+        let y = self.row_y_m(j);
+        let pct = semispan_m
+            .map(|b| format!(" ({:.0} % span)", 100.0 * y / b))
+            .unwrap_or_default();
+        let mut p = Plot::new(format!("{what}, y = {y:.2} m{pct}"))
+            .x_label("x / c")
+            .y_label(y_label);
+        for (name, colour, values) in curves {
+            p = p.series(
+                Series::line(name.clone(), self.chordwise_line(j, values, sign))
+                    .color(*colour)
+                    .markers(Marker::Circle),
+            );
+        }
+        p
+    }
+}
+
+/// The monitor's figure of one surface frame: upper-surface -Cp (left) and the lifting
+/// pressure dCp = Cp_lower - Cp_upper (right) along the chord at the span stations of
+/// [`SURFACE_STATIONS`], titled with the run, Mach, Q, step, time and tip deflection.
+pub fn surface_frame_figure(f: &SurfaceFrame) -> String {
+    let grid = SurfaceGrid::from_frame(f);
+    let f64s = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+    let (cpu, dcp) = (f64s(&f.cp_upper), f64s(&f.dcp));
+    let stations = grid.stations(&SURFACE_STATIONS);
+    let mut plots = Vec::new();
+    for &j in &stations {
+        plots.push(grid.chordwise_panel(
+            j,
+            "upper-surface -Cp",
+            "-Cp upper",
+            None,
+            -1.0,
+            &[("-Cp upper".to_string(), "#1f77b4", &cpu)],
+        ));
+        plots.push(grid.chordwise_panel(
+            j,
+            "ΔCp",
+            "ΔCp = Cp_lower - Cp_upper",
+            None,
+            1.0,
+            &[("ΔCp".to_string(), "#d62728", &dcp)],
+        ));
+    }
+    let title = format!(
+        "{} job {} attempt {}: Mach {} Q {:.2} kPa, step {} t = {:.4} s, tip deflection {:+.4} m",
+        f.sweep,
+        f.job_id,
+        f.attempt,
+        f.mach,
+        f.q_pa / 1e3,
+        f.step,
+        f.t_s,
+        f.tip_deflection_m()
+    );
+    match Figure::grid(stations.len().max(1), 2, plots) {
+        Ok(fig) => fig.title(title).to_svg(1000, 260 * stations.len().max(1) as u32),
+        Err(_) => String::new(),
+    }
+}
+
+/// The CSV of one surface frame: a header, then one row per wing point.
+pub fn surface_frame_csv(f: &SurfaceFrame) -> String {
+    let mut s = String::from(
+        "step,t_s,x_m,y_m,chord_fraction,cp_upper,cp_lower,dcp,deflection_m\n",
+    );
+    for p in 0..f.points() {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{}",
+            f.step,
+            f.t_s,
+            f.x_m[p],
+            f.y_m[p],
+            f.chord_fraction[p],
+            f.cp_upper[p],
+            f.cp_lower[p],
+            f.dcp[p],
+            f.deflection_m[p]
+        );
+    }
+    s
 }

@@ -5,6 +5,7 @@
 //! coupled-step benchmark). See docs/validation.md for what each produced.
 
 use crate::output::write_file;
+use crate::plots::{SurfaceGrid, SURFACE_STATIONS};
 use anyhow::{bail, Context, Result};
 use flutter_analysis::evaluate::{evaluate_run, RunFit};
 use flutter_analysis::report::field::{FieldPlot, ValueRange};
@@ -666,11 +667,9 @@ fn write_snapshots(
 ) -> Result<()> {
     let pts = &sink.points;
     let snaps = &sink.snaps;
+    let grid = SurfaceGrid::from_wing_points(pts);
     // Tip deflection proxy: mean deflection of the outermost station.
-    let tip_j = pts.iter().map(|p| p.eta).fold(f64::NEG_INFINITY, f64::max);
-    let tip_idx: Vec<usize> = (0..pts.len()).filter(|&p| pts[p].eta == tip_j).collect();
-    let tip =
-        |s: &Snap| tip_idx.iter().map(|&p| s.deflection_m[p]).sum::<f64>() / tip_idx.len() as f64;
+    let tip = |s: &Snap| grid.tip_mean(&s.deflection_m);
     let w: Vec<f64> = snaps.iter().map(tip).collect();
     // Local extrema of the snapshot sequence.
     let mut maxima = Vec::new();
@@ -687,11 +686,8 @@ fn write_snapshots(
     let (Some(up), Some(down)) = (pick(&maxima), pick(&minima)) else {
         return Ok(());
     };
-    let nxw = {
-        let eta0 = pts[0].eta;
-        pts.iter().take_while(|p| p.eta == eta0).count()
-    };
-    let nyw = pts.len() / nxw;
+    let nxw = grid.chordwise;
+    let nyw = grid.rows();
     let mut csv = String::from("which,step,t_s,y_m,x_m,xi,cp_upper,dcp,deflection_m\n");
     for (which, k) in [("up", up), ("down", down)] {
         let s = &snaps[k];
@@ -705,36 +701,34 @@ fn write_snapshots(
     }
     write_file(out, &format!("{tag}-snapshots.csv"), &csv)?;
     // Fig. 4/5: upper-surface -Cp along the chord at four stations, up vs down.
-    let stations: Vec<usize> = [0.1, 0.4, 0.7, 0.95]
-        .iter()
-        .map(|f| ((f * nyw as f64) as usize).min(nyw - 1))
+    let plots: Vec<Plot> = grid
+        .stations(&SURFACE_STATIONS)
+        .into_iter()
+        .map(|j| {
+            let curves: Vec<(String, &str, &[f64])> = [
+                ("max upward", up, "#1f77b4"),
+                ("max downward", down, "#d62728"),
+            ]
+            .into_iter()
+            .map(|(which, k, colour)| {
+                let s = &snaps[k];
+                (
+                    format!("{which}, t = {:.3} s", s.t_s),
+                    colour,
+                    &s.cp_upper[..],
+                )
+            })
+            .collect();
+            grid.chordwise_panel(
+                j,
+                "upper-surface -Cp",
+                "-Cp upper",
+                Some(case.planform.semispan_m),
+                -1.0,
+                &curves,
+            )
+        })
         .collect();
-    let mut plots = Vec::new();
-    for &j in &stations {
-        let y = pts[j * nxw].y_m;
-        let mut p = Plot::new(format!(
-            "upper-surface -Cp, y = {:.2} m ({:.0} % span)",
-            y,
-            100.0 * y / case.planform.semispan_m
-        ))
-        .x_label("x / c")
-        .y_label("-Cp upper");
-        for (which, k, colour) in [
-            ("max upward", up, "#1f77b4"),
-            ("max downward", down, "#d62728"),
-        ] {
-            let s = &snaps[k];
-            let line: Vec<(f64, f64)> = (0..nxw)
-                .map(|i| (pts[j * nxw + i].xi, -s.cp_upper[j * nxw + i]))
-                .collect();
-            p = p.series(
-                Series::line(format!("{which}, t = {:.3} s", s.t_s), line)
-                    .color(colour)
-                    .markers(Marker::Circle),
-            );
-        }
-        plots.push(p);
-    }
     let fig = Figure::grid(2, 2, plots)?
         .title(format!(
             "{} Mach {} Q {:.2} kPa: upper-surface Cp near max up (t = {:.3} s) and down (t = {:.3} s) deflection",

@@ -67,12 +67,13 @@ pub fn executor(
     Ok(Box::new(ex))
 }
 
-/// `flutter monitor [--connect EP] [--sweep ID] [--seconds S]`.
+/// `flutter monitor [--connect EP] [--sweep ID] [--seconds S] [--surface-out DIR]`.
 pub fn monitor(
     connect: &[String],
     config: Option<PathBuf>,
     sweep: Option<String>,
     seconds: Option<f64>,
+    surface_out: Option<PathBuf>,
 ) -> Result<()> {
     if connect.is_empty() && config.is_none() {
         bail!(
@@ -99,8 +100,12 @@ pub fn monitor(
         sweep,
         duration: seconds.map(Duration::from_secs_f64),
         clear: std::io::IsTerminal::is_terminal(&std::io::stdout()),
+        surface_out,
         ..MonitorOptions::default()
     };
+    if let Some(d) = &opts.surface_out {
+        std::fs::create_dir_all(d).with_context(|| format!("--surface-out {}", d.display()))?;
+    }
     let stop = AtomicBool::new(false);
     let mut out = std::io::stdout();
     run_monitor(&session, &opts, &mut out, &stop)?;

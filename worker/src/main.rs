@@ -42,6 +42,10 @@ struct Args {
     /// Longest a claim waits for a job at the coordinator, ms.
     #[arg(long, value_name = "MS", default_value_t = 5000)]
     claim_wait_ms: u64,
+    /// Steps between the surface-pressure frames of TSD runs published for monitors
+    /// (`flutter monitor --surface-out`); 0: none.
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    surface_every: u64,
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
@@ -74,6 +78,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             id: a.id.clone(),
             slots,
             claim_wait: Duration::from_millis(a.claim_wait_ms),
+            surface_every: a.surface_every,
             ..WorkerOptions::default()
         },
     )?;

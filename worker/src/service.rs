@@ -5,14 +5,14 @@
 //! shared state below (no Zenoh call from a liveliness callback).
 
 use crate::runner::{Batcher, Runner};
-use flutter_engine::aeroelastic::{Sample, Sink};
+use flutter_engine::aeroelastic::{Sample, Sink, SurfaceSnapshot};
 use flutter_proto::codec::{self, case_hash};
 use flutter_proto::keys;
 use flutter_proto::wire::{
-    ActiveRun, Claim, ClaimReply, Ending, Job, Message, Phase, Progress, RunResult, Verdict,
-    WorkerStatus,
+    ActiveRun, Claim, ClaimReply, Ending, Job, Message, Phase, Progress, RunResult,
+    SurfaceFrame, Verdict, WorkerStatus,
 };
-use flutter_proto::Case;
+use flutter_proto::{AeroModel, Case};
 use std::collections::{BTreeSet, HashMap};
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -23,6 +23,10 @@ use zenoh::qos::{CongestionControl, Priority};
 use zenoh::query::{ConsolidationMode, QueryTarget};
 use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
+use zenoh_ext::{
+    AdvancedPublisher, AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig,
+    RepliesConfig,
+};
 
 /// Tunables of a worker.
 #[derive(Debug, Clone)]
@@ -43,6 +47,9 @@ pub struct WorkerOptions {
     pub progress_interval: Duration,
     /// Timeout of one query for the case or for a result acknowledgement.
     pub query_timeout: Duration,
+    /// Steps between the surface-pressure frames a TSD run publishes for monitors
+    /// (`keys::surface`); 0: none.
+    pub surface_every: u64,
 }
 
 impl Default for WorkerOptions {
@@ -56,6 +63,7 @@ impl Default for WorkerOptions {
             matching_timeout: Duration::from_secs(10),
             progress_interval: Duration::from_secs(1),
             query_timeout: Duration::from_secs(5),
+            surface_every: 20,
         }
     }
 }
@@ -496,6 +504,119 @@ fn fetch_case(sh: &Shared, sweep: &str, hash: u64) -> Result<Arc<Case>, String> 
     Ok(c)
 }
 
+/// The surface-pressure publisher of one TSD run: every `every` steps a
+/// [`SurfaceFrame`] on `keys::surface` with CongestionControl::Drop, cached (last frame)
+/// for late monitors. Publishing never fails or slows the run: errors are logged.
+struct SurfacePub {
+    publisher: AdvancedPublisher<'static>,
+    every: u64,
+    /// Identity and flow of the run, copied into every frame.
+    template: SurfaceFrame,
+    /// Frames published, and frames refused or not sent.
+    sent: u64,
+    failed: u64,
+}
+
+impl SurfacePub {
+    /// Declares the publisher of a TSD run (`None` for strip runs, with
+    /// `surface_every` 0, or if the declaration fails: the run goes on without).
+    fn declare(sh: &Shared, job: &Job) -> Option<SurfacePub> {
+        if job.spec.aero != AeroModel::Tsd || sh.opts.surface_every == 0 {
+            return None;
+        }
+        let replies = RepliesConfig::default()
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::DataLow);
+        let declared = sh
+            .session
+            .declare_publisher(keys::surface(&job.sweep, job.job_id))
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::DataLow)
+            // Sequence numbers (not timestamps, which would need the session's
+            // timestamping on); a monitor that misses frames just draws the next.
+            .sample_miss_detection(MissDetectionConfig::default())
+            .cache(CacheConfig::default().max_samples(1).replies_config(replies))
+            .publisher_detection()
+            .wait();
+        match declared {
+            Ok(publisher) => Some(SurfacePub {
+                publisher,
+                every: sh.opts.surface_every,
+                template: SurfaceFrame {
+                    sweep: job.sweep.clone(),
+                    job_id: job.job_id,
+                    attempt: job.attempt,
+                    mach: job.spec.mach,
+                    q_pa: job.spec.q_pa,
+                    ..SurfaceFrame::default()
+                },
+                sent: 0,
+                failed: 0,
+            }),
+            Err(e) => {
+                tracing::warn!(
+                    "job {}: no surface frames (cannot declare the publisher: {e})",
+                    job.job_id
+                );
+                None
+            }
+        }
+    }
+
+    /// The frame of a snapshot (per-point values rounded to f32).
+    fn frame(&self, s: &SurfaceSnapshot<'_>) -> SurfaceFrame {
+        let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+        let pts = s.points;
+        // Points are p = j * nx + i: a row is the run of points at the first station.
+        let chordwise = pts
+            .first()
+            .map_or(0, |p0| pts.iter().take_while(|p| p.eta == p0.eta).count());
+        SurfaceFrame {
+            step: s.step,
+            t_s: s.t_s,
+            q: s.q.to_vec(),
+            chordwise: chordwise as u32,
+            x_m: pts.iter().map(|p| p.x_m as f32).collect(),
+            y_m: pts.iter().map(|p| p.y_m as f32).collect(),
+            chord_fraction: pts.iter().map(|p| p.xi as f32).collect(),
+            cp_upper: f32s(s.cp_upper),
+            cp_lower: f32s(s.cp_lower),
+            dcp: f32s(s.dcp),
+            deflection_m: f32s(s.deflection_m),
+            ..self.template.clone()
+        }
+    }
+
+    fn publish(&mut self, s: &SurfaceSnapshot<'_>) {
+        let f = self.frame(s);
+        let job = f.job_id;
+        let m = Message::SurfaceFrame(Box::new(f));
+        let r = m
+            .validate()
+            .map_err(|e| e.to_string())
+            .and_then(|()| codec::encode(&m).map_err(|e| e.to_string()))
+            .and_then(|b| self.publisher.put(b).wait().map_err(|e| e.to_string()));
+        match r {
+            Ok(()) => self.sent += 1,
+            Err(e) => {
+                self.failed += 1;
+                // The first failure is worth a warning; the rest would flood the log.
+                if self.failed == 1 {
+                    tracing::warn!(
+                        "job {job}: surface frame of step {} not sent: {e}",
+                        s.step
+                    );
+                } else {
+                    tracing::debug!(
+                        "job {job}: surface frame of step {} not sent: {e}",
+                        s.step
+                    );
+                }
+            }
+        }
+    }
+}
+
 /// The sink of one run: batches samples, streams them, heartbeats, observes cancels.
 struct StreamSink<'a> {
     sh: &'a Shared,
@@ -506,6 +627,8 @@ struct StreamSink<'a> {
     last_progress: Instant,
     /// Why streaming stopped, if it did.
     error: Option<String>,
+    /// Surface frames for monitors (TSD runs only).
+    surface: Option<SurfacePub>,
 }
 
 impl StreamSink<'_> {
@@ -568,6 +691,17 @@ impl Sink for StreamSink<'_> {
             if !self.put(&Message::Progress(p)) {
                 return ControlFlow::Break(());
             }
+        }
+        ControlFlow::Continue(())
+    }
+
+    fn surface_stride(&self) -> Option<u64> {
+        self.surface.as_ref().map(|p| p.every)
+    }
+
+    fn surface(&mut self, s: &SurfaceSnapshot<'_>) -> ControlFlow<()> {
+        if let Some(p) = &mut self.surface {
+            p.publish(s);
         }
         ControlFlow::Continue(())
     }
@@ -674,6 +808,7 @@ fn execute(sh: &Shared, ctl: &RunCtl, job: &Job) -> (Ending, u64, u32) {
         last_flush: Instant::now(),
         last_progress: Instant::now(),
         error: None,
+        surface: SurfacePub::declare(sh, job),
     };
     let started = Progress {
         job_id: job.job_id,
@@ -688,6 +823,14 @@ fn execute(sh: &Shared, ctl: &RunCtl, job: &Job) -> (Ending, u64, u32) {
     }
     let ending = sh.runner.run(&case, &job.spec, &mut sink);
     sink.finish();
+    if let Some(p) = &sink.surface {
+        tracing::info!(
+            "job {}: {} surface frame(s) published, {} not sent",
+            job.job_id,
+            p.sent,
+            p.failed
+        );
+    }
     let ending = match sink.error.take() {
         Some(reason) => Ending::Failed {
             step: Some(ctl.step.load(Ordering::Relaxed)),

@@ -5,16 +5,26 @@
 //! CongestionControl::Drop; so a slow or stopped monitor never slows a sweep (it never
 //! matches the workers' blocking sample streams). A run's samples from step 0 are
 //! fetched from the coordinator on demand with [`fetch_history`].
+//!
+//! It also subscribes (zenoh-ext AdvancedSubscriber, history of one frame, late
+//! publishers detected) to the workers' surface-pressure frames of TSD runs, published
+//! with CongestionControl::Drop on `keys::surface`: a monitor joining mid-run gets the
+//! latest frame at once. The text view shows each run's latest frame; with
+//! [`MonitorOptions::surface_out`] every job's frame is also drawn to
+//! `<job>-surface.svg` and `<job>-surface.csv` ([`write_surface_files`]).
 
 use anyhow::{anyhow, Context};
 use flutter_proto::codec;
 use flutter_proto::keys;
-use flutter_proto::wire::{Message, MonitorView, SampleBatch};
+use flutter_proto::wire::{Message, MonitorView, SampleBatch, SurfaceFrame};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig};
 use zenoh::handlers::RingChannel;
 use zenoh::query::ConsolidationMode;
 use zenoh::{Session, Wait};
@@ -30,6 +40,10 @@ pub struct MonitorOptions {
     pub duration: Option<Duration>,
     /// Clear the screen between frames (ANSI), for a terminal.
     pub clear: bool,
+    /// Draw every job's latest surface frame into this directory.
+    pub surface_out: Option<PathBuf>,
+    /// Shortest interval between two rewrites of one job's surface files.
+    pub surface_interval: Duration,
 }
 
 impl Default for MonitorOptions {
@@ -39,6 +53,8 @@ impl Default for MonitorOptions {
             refresh: Duration::from_millis(500),
             duration: None,
             clear: false,
+            surface_out: None,
+            surface_interval: Duration::from_millis(500),
         }
     }
 }
@@ -148,6 +164,77 @@ pub fn render(v: &MonitorView) -> String {
     s
 }
 
+/// The text line of a run's latest surface frame.
+pub fn render_surface(f: &SurfaceFrame) -> String {
+    format!(
+        "  surface job {:>5} attempt {}: step {} t = {:.4} s, tip deflection {:+.4} m ({} points)",
+        f.job_id,
+        f.attempt,
+        f.step,
+        f.t_s,
+        f.tip_deflection_m(),
+        f.points()
+    )
+}
+
+/// Writes `dir/<prefix><job>-surface.svg` (the chordwise -Cp upper and dCp panels of
+/// [`crate::plots::surface_frame_figure`]) and `.csv` (one row per wing point), each
+/// atomically (temporary file, then rename).
+pub fn write_surface_files(dir: &Path, prefix: &str, f: &SurfaceFrame) -> anyhow::Result<()> {
+    let name = format!("{prefix}{}-surface", f.job_id);
+    crate::output::write_file(
+        dir,
+        &format!("{name}.svg"),
+        &crate::plots::surface_frame_figure(f),
+    )?;
+    crate::output::write_file(
+        dir,
+        &format!("{name}.csv"),
+        &crate::plots::surface_frame_csv(f),
+    )
+}
+
+/// The latest surface frame of one job, as the monitor holds it.
+#[derive(Debug)]
+struct SurfaceSlot {
+    frame: Box<SurfaceFrame>,
+    /// Received since the files were last written.
+    fresh: bool,
+    written: Option<Instant>,
+}
+
+type Surfaces = Arc<Mutex<BTreeMap<(String, u64), SurfaceSlot>>>;
+
+/// Rewrites the files of every job with a fresh frame not written within `interval`.
+fn write_fresh_surfaces(
+    surfaces: &Surfaces,
+    dir: &Path,
+    per_sweep_dirs: bool,
+    interval: Duration,
+) -> anyhow::Result<()> {
+    let due: Vec<Box<SurfaceFrame>> = {
+        let mut m = surfaces.lock().unwrap();
+        m.values_mut()
+            .filter(|s| s.fresh && s.written.is_none_or(|t| t.elapsed() >= interval))
+            .map(|s| {
+                s.fresh = false;
+                s.written = Some(Instant::now());
+                s.frame.clone()
+            })
+            .collect()
+    };
+    for f in due {
+        let prefix = if per_sweep_dirs {
+            format!("{}/", f.sweep)
+        } else {
+            String::new()
+        };
+        write_surface_files(dir, &prefix, &f)
+            .with_context(|| format!("writing the surface files of job {}", f.job_id))?;
+    }
+    Ok(())
+}
+
 /// Prints the live view of the sweeps on `session` to `out` until `stop` is set or
 /// `opts.duration` has passed. Returns the number of frames drawn.
 pub fn run_monitor(
@@ -168,6 +255,40 @@ pub fn run_monitor(
         .with(RingChannel::new(8))
         .wait()
         .map_err(|e| anyhow!("zenoh: {e}"))?;
+    let surface_key = match &opts.sweep {
+        Some(s) => keys::surface_all(s),
+        None => keys::surfaces_all(),
+    };
+    let surfaces: Surfaces = Arc::default();
+    let slots = surfaces.clone();
+    let _surface_sub = session
+        .declare_subscriber(surface_key)
+        .history(HistoryConfig::default().max_samples(1).detect_late_publishers())
+        .callback(move |s| match codec::decode_surface_frame(&s.payload().to_bytes()) {
+            Ok(f) => {
+                let mut m = slots.lock().unwrap();
+                let k = (f.sweep.clone(), f.job_id);
+                // Frames of one publisher arrive in order; keep the newest step of
+                // the newest attempt (history replies may follow live frames).
+                let newer = m
+                    .get(&k)
+                    .is_none_or(|o| (f.attempt, f.step) > (o.frame.attempt, o.frame.step));
+                if newer {
+                    let written = m.get(&k).and_then(|o| o.written);
+                    m.insert(
+                        k,
+                        SurfaceSlot {
+                            frame: f,
+                            fresh: true,
+                            written,
+                        },
+                    );
+                }
+            }
+            Err(e) => tracing::warn!("undecodable surface frame on {}: {e}", s.key_expr()),
+        })
+        .wait()
+        .map_err(|e| anyhow!("zenoh: {e}"))?;
     let start = Instant::now();
     let mut latest: BTreeMap<String, (MonitorView, Instant)> = BTreeMap::new();
     let mut last_draw = Instant::now() - opts.refresh;
@@ -186,6 +307,9 @@ pub fn run_monitor(
             Ok(None) => {}
             Err(e) => return Err(anyhow!("monitor subscription closed: {e}")),
         }
+        if let Some(dir) = &opts.surface_out {
+            write_fresh_surfaces(&surfaces, dir, opts.sweep.is_none(), opts.surface_interval)?;
+        }
         if dirty && last_draw.elapsed() >= opts.refresh {
             let mut text = String::new();
             if opts.clear {
@@ -193,6 +317,15 @@ pub fn run_monitor(
             }
             for (v, at) in latest.values() {
                 text.push_str(&render(v));
+                {
+                    let m = surfaces.lock().unwrap();
+                    for r in &v.runs {
+                        if let Some(s) = m.get(&(v.sweep.clone(), r.job_id)) {
+                            text.push_str(&render_surface(&s.frame));
+                            text.push('\n');
+                        }
+                    }
+                }
                 if at.elapsed() > Duration::from_secs(3) {
                     let _ = writeln!(
                         text,
