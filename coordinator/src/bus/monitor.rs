@@ -374,3 +374,141 @@ pub fn fetch_history(
     out.sort_by_key(|b| b.seq);
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plots::SurfaceGrid;
+
+    /// A frame of `ny` rows of `nx` points on a 2 m chord, 6 m semispan wing with a
+    /// made-up pressure field: Cp_upper = -(1 - xi) (1 + y), Cp_lower = (1 - xi) / 2.
+    fn frame(nx: usize, ny: usize, step: u64) -> SurfaceFrame {
+        let mut f = SurfaceFrame {
+            sweep: "s-1".into(),
+            job_id: 12,
+            attempt: 1,
+            mach: 0.8,
+            q_pa: 9000.0,
+            step,
+            t_s: step as f64 * 1e-3,
+            q: vec![0.02, 0.0],
+            chordwise: nx as u32,
+            ..SurfaceFrame::default()
+        };
+        for j in 0..ny {
+            let y = 6.0 * (j as f32 + 0.5) / ny as f32;
+            for i in 0..nx {
+                let xi = (i as f32 + 0.5) / nx as f32;
+                let (cu, cl) = (-(1.0 - xi) * (1.0 + y), 0.5 * (1.0 - xi));
+                f.x_m.push(2.0 * xi);
+                f.y_m.push(y);
+                f.chord_fraction.push(xi);
+                f.cp_upper.push(cu);
+                f.cp_lower.push(cl);
+                f.dcp.push(cl - cu);
+                f.deflection_m.push(0.001 * y);
+            }
+        }
+        f.validate().unwrap();
+        f
+    }
+
+    #[test]
+    fn surface_files_hold_the_frame() {
+        let dir = std::env::temp_dir().join(format!("flutter-surface-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let f = frame(10, 8, 40);
+        write_surface_files(&dir, "", &f).unwrap();
+        // The CSV gives every point back exactly (f32 printed shortest round trip).
+        let csv = std::fs::read_to_string(dir.join("12-surface.csv")).unwrap();
+        let mut lines = csv.lines();
+        assert_eq!(
+            lines.next(),
+            Some("step,t_s,x_m,y_m,chord_fraction,cp_upper,cp_lower,dcp,deflection_m")
+        );
+        let rows: Vec<Vec<f32>> = lines
+            .map(|l| l.split(',').skip(2).map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), 80);
+        for (p, r) in rows.iter().enumerate() {
+            let want = [
+                f.x_m[p],
+                f.y_m[p],
+                f.chord_fraction[p],
+                f.cp_upper[p],
+                f.cp_lower[p],
+                f.dcp[p],
+                f.deflection_m[p],
+            ];
+            assert_eq!(r[..], want[..], "point {p}");
+        }
+        // The SVG: one -Cp upper and one dCp panel at each of the four stations,
+        // titled with Mach, Q, step, time and the tip deflection (mean of the last
+        // row: 0.001 x 5.625 m).
+        let svg = std::fs::read_to_string(dir.join("12-surface.svg")).unwrap();
+        assert!(svg.starts_with("<?xml") && svg.contains("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert_eq!(svg.matches("upper-surface -Cp, y = ").count(), 4, "{svg}");
+        assert_eq!(svg.matches("ΔCp, y = ").count(), 4);
+        // Rows 0, 3, 5 and 7 of 8 (the seed's 10, 40, 70 and 95 % of the rows).
+        for j in [0, 3, 5, 7] {
+            let row_y = format!("{:.2}", f.y_m[10 * j] as f64);
+            assert!(svg.contains(&format!("ΔCp, y = {row_y} m")), "{row_y}");
+        }
+        assert!(svg.contains("Mach 0.8 Q 9.00 kPa, step 40 t = 0.0400 s"));
+        assert!(svg.contains("tip deflection +0.0056 m"), "{svg}");
+        // What the panels draw: (xi, -Cp upper) along the row.
+        let g = SurfaceGrid::from_frame(&f);
+        assert_eq!((g.chordwise, g.rows()), (10, 8));
+        assert_eq!(g.stations(&crate::plots::SURFACE_STATIONS), vec![0, 3, 5, 7]);
+        let cpu: Vec<f64> = f.cp_upper.iter().map(|&x| x as f64).collect();
+        let line = g.chordwise_line(3, &cpu, -1.0);
+        assert_eq!(line.len(), 10);
+        for (i, (x, v)) in line.iter().enumerate() {
+            assert_eq!(*x, f.chord_fraction[30 + i] as f64);
+            assert_eq!(*v, -(f.cp_upper[30 + i] as f64));
+        }
+        // No temporary file is left behind.
+        let names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names.len(), 2, "{names:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn surface_files_are_rewritten_at_most_once_per_interval() {
+        let dir = std::env::temp_dir().join(format!("flutter-surface-r-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let surfaces: Surfaces = Arc::default();
+        let put = |step: u64| {
+            let mut m = surfaces.lock().unwrap();
+            let written = m.get(&("s-1".to_string(), 12)).and_then(|s| s.written);
+            m.insert(
+                ("s-1".into(), 12),
+                SurfaceSlot {
+                    frame: Box::new(frame(4, 4, step)),
+                    fresh: true,
+                    written,
+                },
+            );
+        };
+        let step_in_file = || {
+            let csv = std::fs::read_to_string(dir.join("s-1/12-surface.csv")).unwrap();
+            csv.lines().nth(1).unwrap().split(',').next().unwrap().to_string()
+        };
+        let interval = Duration::from_millis(300);
+        put(20);
+        write_fresh_surfaces(&surfaces, &dir, true, interval).unwrap();
+        assert_eq!(step_in_file(), "20");
+        // A newer frame within the interval waits...
+        put(40);
+        write_fresh_surfaces(&surfaces, &dir, true, interval).unwrap();
+        assert_eq!(step_in_file(), "20");
+        // ...and is written once the interval has passed.
+        std::thread::sleep(interval);
+        write_fresh_surfaces(&surfaces, &dir, true, interval).unwrap();
+        assert_eq!(step_in_file(), "40");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

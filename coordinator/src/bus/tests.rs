@@ -284,6 +284,7 @@ fn a_late_monitor_sees_the_view_and_the_history_from_step_0() {
             refresh: Duration::from_millis(100),
             duration: Some(Duration::from_millis(600)),
             clear: false,
+            ..MonitorOptions::default()
         },
         &mut out,
         &stop,
