@@ -346,16 +346,17 @@ pub fn surface_frame_figure(f: &SurfaceFrame) -> String {
         f.tip_deflection_m()
     );
     match Figure::grid(stations.len().max(1), 2, plots) {
-        Ok(fig) => fig.title(title).to_svg(1000, 260 * stations.len().max(1) as u32),
+        Ok(fig) => fig
+            .title(title)
+            .to_svg(1000, 260 * stations.len().max(1) as u32),
         Err(_) => String::new(),
     }
 }
 
 /// The CSV of one surface frame: a header, then one row per wing point.
 pub fn surface_frame_csv(f: &SurfaceFrame) -> String {
-    let mut s = String::from(
-        "step,t_s,x_m,y_m,chord_fraction,cp_upper,cp_lower,dcp,deflection_m\n",
-    );
+    let mut s =
+        String::from("step,t_s,x_m,y_m,chord_fraction,cp_upper,cp_lower,dcp,deflection_m\n");
     for p in 0..f.points() {
         let _ = writeln!(
             s,

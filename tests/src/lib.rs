@@ -254,23 +254,41 @@ impl Drop for Proc {
 
 /// A `flutter-worker --connect EP --threads N --id ID` process.
 pub fn spawn_worker(endpoint: &str, id: &str, threads: usize) -> Proc {
+    spawn_worker_with(endpoint, id, threads, &[])
+}
+
+/// As [`spawn_worker`], with `extra` options (e.g. `--surface-every 100`).
+pub fn spawn_worker_with(endpoint: &str, id: &str, threads: usize, extra: &[&str]) -> Proc {
     let bin = bin_path("flutter-worker");
     let t = threads.to_string();
-    Proc::spawn(
+    let mut args = vec![
+        "--connect",
+        endpoint,
+        "--threads",
+        &t,
+        "--id",
         id,
-        &bin,
-        &[
-            "--connect",
-            endpoint,
-            "--threads",
-            &t,
-            "--id",
-            id,
-            "--claim-wait-ms",
-            "2000",
-        ],
-        &[("RUST_LOG", "info,zenoh=warn")],
-    )
+        "--claim-wait-ms",
+        "2000",
+    ];
+    args.extend_from_slice(extra);
+    Proc::spawn(id, &bin, &args, &[("RUST_LOG", "info,zenoh=warn")])
+}
+
+/// `cases/goland-transonic.toml` on the coarse TSD mesh, written into `dir`; returns
+/// its path and the parsed case.
+pub fn coarse_goland_transonic(dir: &Path) -> (PathBuf, Case) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/goland-transonic.toml");
+    let text = std::fs::read_to_string(&p).expect("reading cases/goland-transonic.toml");
+    assert!(
+        text.contains("grid = \"paper\""),
+        "cases/goland-transonic.toml lost its grid line"
+    );
+    let text = text.replace("grid = \"paper\"", "grid = \"coarse\"");
+    let out = dir.join("goland-transonic-coarse.toml");
+    std::fs::write(&out, text).expect("writing the test case");
+    let case = Case::from_file(&out).expect("the coarse case parses");
+    (out, case)
 }
 
 /// A `flutter ARGS...` process.

@@ -486,3 +486,204 @@ fn a_late_monitor_sees_a_running_job_from_step_0() {
     }
     assert_every_sample_once_in_order(&rec);
 }
+
+/// 6: a TSD job through a worker process streams surface-pressure frames on its
+/// monitor key: every `--surface-every` steps from step 0, one value per engine wing
+/// point at the engine's positions, dCp = Cp_lower - Cp_upper; a subscriber joining
+/// mid-run gets the latest frame from the publisher's cache at once, and so does a
+/// `flutter monitor --surface-out` process, which draws it. A strip run sends none.
+#[test]
+fn tsd_runs_stream_surface_frames_and_late_monitors_get_the_latest() {
+    use flutter_engine::aero::tsd::Solver;
+    use flutter_engine::aeroelastic::tsd::solver_config;
+    use flutter_proto::wire::SurfaceFrame;
+    use flutter_proto::AeroModel;
+    use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig};
+    let _g = serial();
+    let t_test = Instant::now();
+    let dir = TempDir::new("surface");
+    let (_, case) = coarse_goland_transonic(dir.path());
+    let (mut setup, model) = strip_setup(&case, &[0.8]);
+    setup.aero = AeroModel::Tsd;
+    let sweep = setup.sweep_id();
+    let (mut ex, ep) = coordinator(&setup, 100);
+    let mut spec = flutter_engine::plan::run_spec(&case, &model, 0.8, 10_000.0, AeroModel::Tsd)
+        .expect("TSD spec");
+    // About 1 ms a coupled step on the coarse mesh: a run of a few seconds, a frame
+    // about every second (far apart, so that the late subscriber's first frame can
+    // only be the cached one).
+    spec.steps = 4000;
+    let stride = 1000u64;
+    // The engine's wing points of this run (the solver before any flow is computed).
+    let points = Solver::new(solver_config(&case, &spec, 1).expect("solver config"))
+        .expect("solver")
+        .wing_points()
+        .to_vec();
+
+    // A plain subscriber from the start.
+    let s1 = client_session(&ep);
+    let (tx, rx) = std::sync::mpsc::channel::<(Box<SurfaceFrame>, usize)>();
+    let _sub1 = s1
+        .declare_subscriber(keys::surface_all(&sweep))
+        .callback(move |s| {
+            let b = s.payload().to_bytes();
+            let f = codec::decode_surface_frame(&b).expect("a valid surface frame");
+            let _ = tx.send((f, b.len()));
+        })
+        .wait()
+        .expect("surface subscriber");
+    let every = stride.to_string();
+    let _w = spawn_worker_with(&ep, "s-a", 1, &["--surface-every", &every]);
+    assert_eq!(ex.wait_for_workers(1, Duration::from_secs(20)), 1);
+    ex.submit(JobTicket {
+        job_id: 42,
+        spec: spec.clone(),
+    })
+    .unwrap();
+    let mut frames: Vec<Box<SurfaceFrame>> = Vec::new();
+    let mut bytes = 0;
+    // Wait for the second frame (step `stride`), then join late.
+    while frames.len() < 2 {
+        let (f, n) = rx
+            .recv_timeout(Duration::from_secs(30))
+            .expect("a surface frame within 30 s");
+        bytes = n;
+        frames.push(f);
+    }
+    let seen = frames.last().unwrap().step;
+    let t_join = Instant::now();
+    let s2 = client_session(&ep);
+    let (tx2, rx2) = std::sync::mpsc::channel::<(Box<SurfaceFrame>, Duration)>();
+    let _sub2 = s2
+        .declare_subscriber(keys::surface_all(&sweep))
+        .history(HistoryConfig::default().max_samples(1))
+        .callback(move |s| {
+            let f = codec::decode_surface_frame(&s.payload().to_bytes()).expect("valid");
+            let _ = tx2.send((f, t_join.elapsed()));
+        })
+        .wait()
+        .expect("late surface subscriber");
+    let (late, after) = rx2
+        .recv_timeout(Duration::from_secs(5))
+        .expect("the late subscriber gets a frame");
+    eprintln!(
+        "late subscriber: step {} after {:.0} ms (last seen live: step {seen})",
+        late.step,
+        after.as_secs_f64() * 1e3
+    );
+    assert_eq!(
+        late.step, seen,
+        "the late subscriber's first frame is the cached latest one"
+    );
+    // A monitor process joining mid-run draws the latest frame.
+    let out = dir.path().join("surface");
+    let out_s = out.to_string_lossy().into_owned();
+    let _mon = spawn_flutter(
+        "monitor",
+        &[
+            "monitor",
+            "--connect",
+            &ep,
+            "--sweep",
+            &sweep,
+            "--surface-out",
+            &out_s,
+            "--seconds",
+            "30",
+        ],
+    );
+    let csv = out.join("42-surface.csv");
+    wait_until(
+        "the monitor's surface files",
+        Duration::from_secs(10),
+        || out.join("42-surface.svg").is_file() && csv.is_file(),
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(
+        text.lines().count(),
+        points.len() + 1,
+        "one CSV row a point"
+    );
+    let step: u64 = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(step % stride, 0, "the monitor drew a frame of the run");
+
+    let rec = ztimeout!(ex
+        .next_done_timeout(Duration::from_secs(60))
+        .map(|r| (r, ex)))
+    .expect("next_done");
+    let (rec, mut ex) = (rec.0.expect("the run finished"), rec.1);
+    assert_eq!(rec.outcome, RunOutcome::Completed);
+    // Every frame left the worker before its result: drain what has arrived.
+    std::thread::sleep(Duration::from_millis(300));
+    frames.extend(rx.try_iter().map(|(f, _)| f));
+    let steps: Vec<u64> = frames.iter().map(|f| f.step).collect();
+    eprintln!(
+        "surface frames: steps {steps:?}, {} points, {bytes} bytes a frame; test {:.1} s so far",
+        points.len(),
+        t_test.elapsed().as_secs_f64()
+    );
+    // Loopback at one frame a second drops none (CongestionControl::Drop could).
+    assert_eq!(
+        steps,
+        (0..=spec.steps)
+            .step_by(stride as usize)
+            .collect::<Vec<_>>()
+    );
+    let nx = points.iter().take_while(|p| p.eta == points[0].eta).count() as u32;
+    for f in &frames {
+        assert_eq!(
+            (f.job_id, f.attempt, f.sweep.as_str()),
+            (42, 1, sweep.as_str())
+        );
+        assert_eq!(f.points(), points.len(), "step {}", f.step);
+        assert_eq!(f.chordwise, nx);
+        // The run's q at that step, as streamed in the samples (bit for bit).
+        let k = rec
+            .step
+            .iter()
+            .position(|&s| s == f.step)
+            .expect("sampled step");
+        assert_eq!(f.q, rec.q[k], "step {}", f.step);
+        for (p, w) in points.iter().enumerate() {
+            assert_eq!((f.x_m[p], f.y_m[p]), (w.x_m as f32, w.y_m as f32));
+            assert_eq!(f.chord_fraction[p], w.xi as f32);
+            // Three f32 roundings of f64 values: within 3 ulp of the operands.
+            let (cu, cl, d) = (f.cp_upper[p], f.cp_lower[p], f.dcp[p]);
+            let tol = 3.0 * f32::EPSILON * (cu.abs() + cl.abs()).max(1e-6);
+            assert!(
+                (d - (cl - cu)).abs() <= tol,
+                "step {} point {p}: dcp {d} vs {cl} - {cu}",
+                f.step
+            );
+        }
+    }
+    // The run moves the wing: the tip deflects at some frame.
+    assert!(frames.iter().any(|f| f.tip_deflection_m().abs() > 1e-4));
+
+    // A strip run of the same worker sends no surface frame.
+    let strip =
+        flutter_engine::plan::run_spec(&case, &model, 0.8, 10_000.0, AeroModel::Strip).unwrap();
+    ex.submit(JobTicket {
+        job_id: 43,
+        spec: strip,
+    })
+    .unwrap();
+    let rec = ztimeout!(ex
+        .next_done_timeout(Duration::from_secs(60))
+        .map(|r| (r, ex)))
+    .expect("next_done");
+    let (strip_rec, ex) = (rec.0.expect("the strip run finished"), rec.1);
+    assert_eq!(strip_rec.job_id, 43);
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(rx.try_iter().count(), 0, "no surface frame of a strip run");
+    ex.shutdown();
+    eprintln!("surface test: {:.1} s", t_test.elapsed().as_secs_f64());
+}

@@ -9,8 +9,8 @@ use flutter_engine::aeroelastic::{Sample, Sink, SurfaceSnapshot};
 use flutter_proto::codec::{self, case_hash};
 use flutter_proto::keys;
 use flutter_proto::wire::{
-    ActiveRun, Claim, ClaimReply, Ending, Job, Message, Phase, Progress, RunResult,
-    SurfaceFrame, Verdict, WorkerStatus,
+    ActiveRun, Claim, ClaimReply, Ending, Job, Message, Phase, Progress, RunResult, SurfaceFrame,
+    Verdict, WorkerStatus,
 };
 use flutter_proto::{AeroModel, Case};
 use std::collections::{BTreeSet, HashMap};
@@ -24,8 +24,7 @@ use zenoh::query::{ConsolidationMode, QueryTarget};
 use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
 use zenoh_ext::{
-    AdvancedPublisher, AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig,
-    RepliesConfig,
+    AdvancedPublisher, AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig, RepliesConfig,
 };
 
 /// Tunables of a worker.
@@ -535,7 +534,11 @@ impl SurfacePub {
             // Sequence numbers (not timestamps, which would need the session's
             // timestamping on); a monitor that misses frames just draws the next.
             .sample_miss_detection(MissDetectionConfig::default())
-            .cache(CacheConfig::default().max_samples(1).replies_config(replies))
+            .cache(
+                CacheConfig::default()
+                    .max_samples(1)
+                    .replies_config(replies),
+            )
             .publisher_detection()
             .wait();
         match declared {
@@ -602,15 +605,9 @@ impl SurfacePub {
                 self.failed += 1;
                 // The first failure is worth a warning; the rest would flood the log.
                 if self.failed == 1 {
-                    tracing::warn!(
-                        "job {job}: surface frame of step {} not sent: {e}",
-                        s.step
-                    );
+                    tracing::warn!("job {job}: surface frame of step {} not sent: {e}", s.step);
                 } else {
-                    tracing::debug!(
-                        "job {job}: surface frame of step {} not sent: {e}",
-                        s.step
-                    );
+                    tracing::debug!("job {job}: surface frame of step {} not sent: {e}", s.step);
                 }
             }
         }

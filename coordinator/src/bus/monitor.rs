@@ -24,10 +24,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig};
 use zenoh::handlers::RingChannel;
 use zenoh::query::ConsolidationMode;
 use zenoh::{Session, Wait};
+use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig};
 
 /// Options of [`run_monitor`].
 #[derive(Debug, Clone)]
@@ -263,30 +263,36 @@ pub fn run_monitor(
     let slots = surfaces.clone();
     let _surface_sub = session
         .declare_subscriber(surface_key)
-        .history(HistoryConfig::default().max_samples(1).detect_late_publishers())
-        .callback(move |s| match codec::decode_surface_frame(&s.payload().to_bytes()) {
-            Ok(f) => {
-                let mut m = slots.lock().unwrap();
-                let k = (f.sweep.clone(), f.job_id);
-                // Frames of one publisher arrive in order; keep the newest step of
-                // the newest attempt (history replies may follow live frames).
-                let newer = m
-                    .get(&k)
-                    .is_none_or(|o| (f.attempt, f.step) > (o.frame.attempt, o.frame.step));
-                if newer {
-                    let written = m.get(&k).and_then(|o| o.written);
-                    m.insert(
-                        k,
-                        SurfaceSlot {
-                            frame: f,
-                            fresh: true,
-                            written,
-                        },
-                    );
+        .history(
+            HistoryConfig::default()
+                .max_samples(1)
+                .detect_late_publishers(),
+        )
+        .callback(
+            move |s| match codec::decode_surface_frame(&s.payload().to_bytes()) {
+                Ok(f) => {
+                    let mut m = slots.lock().unwrap();
+                    let k = (f.sweep.clone(), f.job_id);
+                    // Frames of one publisher arrive in order; keep the newest step of
+                    // the newest attempt (history replies may follow live frames).
+                    let newer = m
+                        .get(&k)
+                        .is_none_or(|o| (f.attempt, f.step) > (o.frame.attempt, o.frame.step));
+                    if newer {
+                        let written = m.get(&k).and_then(|o| o.written);
+                        m.insert(
+                            k,
+                            SurfaceSlot {
+                                frame: f,
+                                fresh: true,
+                                written,
+                            },
+                        );
+                    }
                 }
-            }
-            Err(e) => tracing::warn!("undecodable surface frame on {}: {e}", s.key_expr()),
-        })
+                Err(e) => tracing::warn!("undecodable surface frame on {}: {e}", s.key_expr()),
+            },
+        )
         .wait()
         .map_err(|e| anyhow!("zenoh: {e}"))?;
     let start = Instant::now();
@@ -446,7 +452,9 @@ mod tests {
         // titled with Mach, Q, step, time and the tip deflection (mean of the last
         // row: 0.001 x 5.625 m).
         let svg = std::fs::read_to_string(dir.join("12-surface.svg")).unwrap();
-        assert!(svg.starts_with("<?xml") && svg.contains("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(
+            svg.starts_with("<?xml") && svg.contains("<svg") && svg.trim_end().ends_with("</svg>")
+        );
         assert_eq!(svg.matches("upper-surface -Cp, y = ").count(), 4, "{svg}");
         assert_eq!(svg.matches("ΔCp, y = ").count(), 4);
         // Rows 0, 3, 5 and 7 of 8 (the seed's 10, 40, 70 and 95 % of the rows).
@@ -459,7 +467,10 @@ mod tests {
         // What the panels draw: (xi, -Cp upper) along the row.
         let g = SurfaceGrid::from_frame(&f);
         assert_eq!((g.chordwise, g.rows()), (10, 8));
-        assert_eq!(g.stations(&crate::plots::SURFACE_STATIONS), vec![0, 3, 5, 7]);
+        assert_eq!(
+            g.stations(&crate::plots::SURFACE_STATIONS),
+            vec![0, 3, 5, 7]
+        );
         let cpu: Vec<f64> = f.cp_upper.iter().map(|&x| x as f64).collect();
         let line = g.chordwise_line(3, &cpu, -1.0);
         assert_eq!(line.len(), 10);
@@ -495,7 +506,13 @@ mod tests {
         };
         let step_in_file = || {
             let csv = std::fs::read_to_string(dir.join("s-1/12-surface.csv")).unwrap();
-            csv.lines().nth(1).unwrap().split(',').next().unwrap().to_string()
+            csv.lines()
+                .nth(1)
+                .unwrap()
+                .split(',')
+                .next()
+                .unwrap()
+                .to_string()
         };
         let interval = Duration::from_millis(300);
         put(20);
