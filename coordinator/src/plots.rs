@@ -243,11 +243,7 @@ impl SurfaceGrid {
     }
     /// Number of chordwise rows.
     pub fn rows(&self) -> usize {
-        if self.chordwise == 0 {
-            0
-        } else {
-            self.y_m.len() / self.chordwise
-        }
+        self.y_m.len().checked_div(self.chordwise).unwrap_or(0)
     }
     /// The rows at `fractions` of the row count.
     pub fn stations(&self, fractions: &[f64]) -> Vec<usize> {

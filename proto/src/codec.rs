@@ -964,6 +964,36 @@ mod tests {
     }
 
     #[test]
+    fn surface_frames_cost_28_bytes_a_point() {
+        // Seven f32 arrays: 28 bytes a point plus a fixed part (header, ids, flow,
+        // q, array lengths). Measured on the coarse (26 x 11) and paper (39 x 16)
+        // wing meshes with the Goland wing's 6 modes.
+        let sized = |nx: usize, ny: usize| {
+            let mut f = surface();
+            f.q = vec![0.01; 6];
+            f.chordwise = nx as u32;
+            let n = nx * ny;
+            for v in [
+                &mut f.x_m,
+                &mut f.y_m,
+                &mut f.chord_fraction,
+                &mut f.cp_upper,
+                &mut f.cp_lower,
+                &mut f.dcp,
+                &mut f.deflection_m,
+            ] {
+                v.resize(n, 0.5);
+            }
+            encode(&Message::SurfaceFrame(Box::new(f))).unwrap().len()
+        };
+        let coarse = sized(26, 11);
+        let paper = sized(39, 16);
+        eprintln!("surface frame: coarse mesh {coarse} bytes, paper mesh {paper} bytes");
+        assert_eq!(paper - coarse, 28 * (39 * 16 - 26 * 11));
+        assert!(coarse - 28 * 286 < 160, "fixed part {}", coarse - 28 * 286);
+    }
+
+    #[test]
     fn case_hash_is_content_based() {
         let a = case();
         let mut b = case();

@@ -979,7 +979,7 @@ impl MonitorView {
 /// Per wing point p = j * `chordwise` + i (i from the leading edge along a chordwise
 /// row, j from the root), the solver's wing cells. The per-point arrays are `f32`:
 /// seven significant digits are ample for drawing and halve the frame (28 bytes a
-/// point: 8.0 kB on the coarse mesh, 17.5 kB on the paper mesh); `q`, `t_s` and the
+/// point: 8.1 kB on the coarse mesh, 17.6 kB on the paper mesh); `q`, `t_s` and the
 /// flow values stay `f64`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SurfaceFrame {
@@ -1023,11 +1023,9 @@ impl SurfaceFrame {
     }
     /// Number of chordwise rows (span stations).
     pub fn rows(&self) -> usize {
-        if self.chordwise == 0 {
-            0
-        } else {
-            self.points() / self.chordwise as usize
-        }
+        self.points()
+            .checked_div(self.chordwise as usize)
+            .unwrap_or(0)
     }
     /// Mean deflection of the outermost chordwise row, m (the tip deflection shown by
     /// monitors); 0 for an empty frame.
