@@ -313,14 +313,17 @@ pub fn surface_frame_figure(f: &SurfaceFrame) -> String {
     let stations = grid.stations(&SURFACE_STATIONS);
     let mut plots = Vec::new();
     for &j in &stations {
-        plots.push(grid.chordwise_panel(
-            j,
-            "upper-surface -Cp",
-            "-Cp upper",
-            None,
-            -1.0,
-            &[("-Cp upper".to_string(), "#1f77b4", &cpu)],
-        ));
+        plots.push(
+            grid.chordwise_panel(
+                j,
+                "upper-surface -Cp",
+                "-Cp upper",
+                None,
+                -1.0,
+                &[("-Cp upper".to_string(), "#1f77b4", &cpu)],
+            )
+            .hline(-f.sonic_cp, format!("sonic, -Cp* = {:.3}", -f.sonic_cp)),
+        );
         plots.push(grid.chordwise_panel(
             j,
             "ΔCp",

@@ -752,7 +752,10 @@ fn write_snapshots(
                 &curves,
             );
             if sink.sonic_cp.is_finite() {
-                panel.hline(-sink.sonic_cp, format!("sonic, -Cp* = {:.3}", -sink.sonic_cp))
+                panel.hline(
+                    -sink.sonic_cp,
+                    format!("sonic, -Cp* = {:.3}", -sink.sonic_cp),
+                )
             } else {
                 panel
             }

@@ -675,6 +675,7 @@ mod tests {
             t_s: 0.04,
             q: vec![0.01, -0.002, 0.0],
             chordwise: nx as u32,
+            sonic_cp: -0.1955,
             ..SurfaceFrame::default()
         };
         for j in 0..ny {
@@ -1067,6 +1068,7 @@ mod tests {
         assert_eq!(with(&|s| s.q.clear()), "surface.q");
         assert_eq!(with(&|s| s.q[1] = f64::NAN), "surface.q[1]");
         assert_eq!(with(&|s| s.t_s = f64::NAN), "surface.t_s");
+        assert_eq!(with(&|s| s.sonic_cp = f64::NAN), "surface.sonic_cp");
         assert_eq!(with(&|s| s.attempt = 0), "surface.attempt");
         assert_eq!(with(&|s| s.sweep = "a/b".into()), "surface.sweep");
         let too_many = limits::MAX_SURFACE_POINTS + 1;

@@ -1027,6 +1027,9 @@ pub struct SurfaceFrame {
     pub dcp: Vec<f32>,
     /// Elastic deflection sum_i phi_i q_i, m, positive up.
     pub deflection_m: Vec<f32>,
+    /// Critical (sonic) pressure coefficient Cp* of the flow model: the flow is locally
+    /// supersonic where Cp < Cp* (a monitor draws it as the sonic line).
+    pub sonic_cp: f64,
 }
 
 impl SurfaceFrame {
@@ -1063,6 +1066,7 @@ impl SurfaceFrame {
             return Err(bad("surface.step", self.step, "beyond the step limit"));
         }
         range("surface.t_s", self.t_s, 0.0, 1e9)?;
+        range("surface.sonic_cp", self.sonic_cp, -1e3, 1e3)?;
         let m = self.q.len();
         if m == 0 || m > limits::MAX_MODES {
             return Err(bad(

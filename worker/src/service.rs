@@ -600,6 +600,7 @@ impl SurfacePub {
             t_s: s.t_s,
             q: s.q.to_vec(),
             chordwise: chordwise as u32,
+            sonic_cp: s.sonic_cp,
             x_m: pts.iter().map(|p| p.x_m as f32).collect(),
             y_m: pts.iter().map(|p| p.y_m as f32).collect(),
             chord_fraction: pts.iter().map(|p| p.xi as f32).collect(),
