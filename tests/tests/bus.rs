@@ -754,7 +754,8 @@ fn count(log: &str, pat: &str) -> usize {
 }
 
 /// 6: TSD jobs at two Mach numbers (two dynamic pressures each) through two worker
-/// processes: the steady flow of each Mach number is computed exactly once across both
+/// processes, one of them with two slots (sibling slots share one process cache and
+/// must not both compute a flow): the steady flow of each Mach number is computed exactly once across both
 /// processes (coordinator counters and worker logs agree), every run equals the
 /// in-process run bit for bit (the steady state is transported exactly), and the
 /// flows persisted in the sweep directory are reused by a restarted coordinator with a
@@ -801,7 +802,7 @@ fn tsd_steady_flow_is_computed_once_per_sweep_and_persisted() {
         (ex, endpoint)
     };
     let (ex, ep) = start("tsd-steady-1");
-    let a = spawn_worker(&ep, "s-a", 1);
+    let a = spawn_worker(&ep, "s-a", 2);
     let b = spawn_worker(&ep, "s-b", 1);
     assert_eq!(ex.wait_for_workers(2, Duration::from_secs(20)), 2);
     let t1 = Instant::now();

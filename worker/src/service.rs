@@ -131,6 +131,16 @@ struct InFlight<'a> {
     key: (u64, u64),
 }
 
+impl<'a> InFlight<'a> {
+    /// Marks `key` in `set`, or None if a sibling slot already holds it. (The guard is
+    /// built only on success: dropping one while `set` is locked would deadlock, and
+    /// would unmark the sibling's key.)
+    fn claim(set: &'a Mutex<BTreeSet<(u64, u64)>>, key: (u64, u64)) -> Option<InFlight<'a>> {
+        let inserted = set.lock().ok()?.insert(key);
+        inserted.then(|| InFlight { set, key })
+    }
+}
+
 impl Drop for InFlight<'_> {
     fn drop(&mut self) {
         if let Ok(mut s) = self.set.lock() {
@@ -931,13 +941,7 @@ fn ensure_steady(
         }
     };
     let key = (job.case_hash, mach.to_bits());
-    let claim_inflight = || -> Option<InFlight<'_>> {
-        let mut set = sh.steady_inflight.lock().ok()?;
-        set.insert(key).then_some(InFlight {
-            set: &sh.steady_inflight,
-            key,
-        })
-    };
+    let claim_inflight = || InFlight::claim(&sh.steady_inflight, key);
     loop {
         if ctx.steady.get(case, mach).is_some() {
             return; // this process has it (e.g. a sibling slot computed it)
@@ -1088,5 +1092,44 @@ fn send_result(sh: &Shared, sweep: &str, r: RunResult) {
             }
         }
         std::thread::sleep(backoff);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::InFlight;
+    use std::collections::BTreeSet;
+    use std::sync::{mpsc, Mutex};
+    use std::time::Duration;
+
+    /// Two slots of one process claim the same steady flow: the second is refused
+    /// without disturbing the first's mark, and the mark goes with the first's guard.
+    /// (Run on a thread under a timeout: the old claim dropped a refused guard while
+    /// holding the lock and deadlocked here.)
+    #[test]
+    fn a_second_claim_of_a_steady_flow_is_refused_and_leaves_the_first() {
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let set = Mutex::new(BTreeSet::new());
+            let key = (0xfeed, 0.875f64.to_bits());
+            let first = InFlight::claim(&set, key);
+            let second = InFlight::claim(&set, key);
+            let held_after_refusal = set.lock().unwrap().contains(&key);
+            let other = InFlight::claim(&set, (0xfeed, 0.9f64.to_bits()));
+            drop(first);
+            let held_after_drop = set.lock().unwrap().contains(&key);
+            let again = InFlight::claim(&set, key).is_some();
+            let _ = tx.send((
+                second.is_none(),
+                held_after_refusal,
+                other.is_some(),
+                held_after_drop,
+                again,
+            ));
+        });
+        let got = rx
+            .recv_timeout(Duration::from_secs(10))
+            .expect("claiming a steady flow twice deadlocked");
+        assert_eq!(got, (true, true, true, false, true));
     }
 }
