@@ -839,15 +839,7 @@ fn execute(sh: &Shared, ctl: &RunCtl, job: &Job) -> (Ending, u64, u32) {
         error: None,
         surface: SurfacePub::declare(sh, job),
     };
-    let started = Progress {
-        job_id: job.job_id,
-        attempt: job.attempt,
-        worker: sh.id.clone(),
-        phase: Phase::Started,
-        step: 0,
-        total_steps: job.spec.steps,
-    };
-    if !sink.put(&Message::Progress(started)) {
+    if !sink.put(&Message::Progress(started(sh, job))) {
         return failed(sink.error.take().unwrap_or_default());
     }
     if job.spec.aero == flutter_proto::AeroModel::Tsd {
@@ -1028,18 +1020,22 @@ fn ensure_steady(
     }
 }
 
-/// Sends a heartbeat on the run's stream (so the coordinator hears from a run that
-/// waits for its steady flow) and sleeps `delay`; false if the stream failed.
-fn pause(sh: &Shared, job: &Job, sink: &mut StreamSink<'_>, delay: Duration) -> bool {
-    let p = Progress {
+/// The progress message of a started run that has not taken a step yet.
+fn started(sh: &Shared, job: &Job) -> Progress {
+    Progress {
         job_id: job.job_id,
         attempt: job.attempt,
         worker: sh.id.clone(),
         phase: Phase::Started,
         step: 0,
         total_steps: job.spec.steps,
-    };
-    if !sink.put(&Message::Progress(p)) {
+    }
+}
+
+/// Sends a heartbeat on the run's stream (so the coordinator hears from a run that
+/// waits for its steady flow) and sleeps `delay`; false if the stream failed.
+fn pause(sh: &Shared, job: &Job, sink: &mut StreamSink<'_>, delay: Duration) -> bool {
+    if !sink.put(&Message::Progress(started(sh, job))) {
         return false;
     }
     let until = Instant::now() + delay;

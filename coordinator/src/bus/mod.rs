@@ -36,9 +36,9 @@ use flutter_proto::wire::{
     ResultAck, RunResult, RunView, SampleBatch, SteadyAck, SteadyRequest, SteadyUpload,
     SweepStatus, Verdict, WireError, WorkerView,
 };
-use flutter_proto::Case;
+use flutter_proto::{AeroModel, Case};
 use flutter_worker::{NetOptions, Runner, Worker, WorkerOptions};
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
@@ -176,6 +176,26 @@ struct Core {
     last_view: Instant,
     steady: SteadyStore,
     steady_stats: Arc<Mutex<SteadyStats>>,
+}
+
+/// Which queued job to lease next: the first whose run will not wait for a steady flow
+/// another worker is computing. `queued` holds, per queue position, the Mach number
+/// bits of a TSD job (None: a job without a steady flow); `preparing` the Mach number
+/// bits whose flow another worker computes (or soon will). Two workers starting
+/// together thus compute two flows instead of one waiting for the other's. If every
+/// queued job would wait, the first (its worker then waits as before); None if the
+/// queue is empty. Results do not depend on the order jobs are leased in (the searches
+/// are order-independent).
+fn pick_queued(queued: &[Option<u64>], preparing: &HashSet<u64>) -> Option<usize> {
+    if queued.is_empty() {
+        return None;
+    }
+    Some(
+        queued
+            .iter()
+            .position(|m| m.is_none_or(|m| !preparing.contains(&m)))
+            .unwrap_or(0),
+    )
 }
 
 fn encode(m: &Message) -> Vec<u8> {
@@ -389,6 +409,28 @@ impl Core {
         self.dispatch();
     }
 
+    /// The queue position of the job to lease to `worker` ([`pick_queued`]): the Mach
+    /// numbers (bits) of TSD jobs leased to other workers whose steady flow is not
+    /// ready yet are the ones being prepared elsewhere.
+    fn pick_for(&self, worker: &str) -> Option<usize> {
+        let tsd_mach = |spec: &flutter_proto::RunSpec| {
+            (spec.aero == AeroModel::Tsd).then_some(spec.mach.to_bits())
+        };
+        let preparing: HashSet<u64> = self
+            .jobs
+            .values()
+            .filter(|j| matches!(&j.state, JobState::Leased(l) if l.worker != worker))
+            .filter_map(|j| tsd_mach(&j.ticket.spec))
+            .filter(|&m| !self.steady.is_ready(self.case_hash, f64::from_bits(m)))
+            .collect();
+        let queued: Vec<Option<u64>> = self
+            .queue
+            .iter()
+            .map(|id| self.jobs.get(id).and_then(|j| tsd_mach(&j.ticket.spec)))
+            .collect();
+        pick_queued(&queued, &preparing)
+    }
+
     /// Leases queued jobs to held claims, oldest claim first.
     fn dispatch(&mut self) {
         while !self.queue.is_empty() {
@@ -398,7 +440,10 @@ impl Core {
             if !self.workers.get(&h.claim.worker).is_some_and(|w| w.alive) {
                 continue;
             }
-            let Some(id) = self.queue.pop_front() else {
+            let Some(id) = self
+                .pick_for(&h.claim.worker)
+                .and_then(|i| self.queue.remove(i))
+            else {
                 return;
             };
             let Some(j) = self.jobs.get_mut(&id) else {

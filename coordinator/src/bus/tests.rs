@@ -665,3 +665,27 @@ fn sigkill_of_a_worker_process_mid_run_requeues_the_job() {
     assert_eq!(r.outcome, RunOutcome::Completed);
     assert_eq!(r.step, (0..=40_000).step_by(4).collect::<Vec<_>>());
 }
+
+/// The lease order: a TSD job whose Mach number's steady flow another worker is
+/// preparing is passed over for one that needs no flow or another flow; when all would
+/// wait, the first; an empty queue leases nothing.
+#[test]
+fn claims_prefer_jobs_that_do_not_wait_for_another_workers_steady_flow() {
+    let m = |x: f64| Some(x.to_bits());
+    let preparing: HashSet<u64> = [0.7f64.to_bits()].into_iter().collect();
+    // Two jobs at M 0.7 (being prepared elsewhere), then one at M 0.725.
+    assert_eq!(
+        super::pick_queued(&[m(0.7), m(0.7), m(0.725)], &preparing),
+        Some(2)
+    );
+    // A strip job (no steady flow) never waits.
+    assert_eq!(super::pick_queued(&[m(0.7), None], &preparing), Some(1));
+    // Nothing being prepared: plain queue order.
+    assert_eq!(
+        super::pick_queued(&[m(0.7), m(0.725)], &HashSet::new()),
+        Some(0)
+    );
+    // Everything would wait: the first.
+    assert_eq!(super::pick_queued(&[m(0.7), m(0.7)], &preparing), Some(0));
+    assert_eq!(super::pick_queued(&[], &preparing), None);
+}

@@ -101,17 +101,8 @@ pub fn steady_flow(case: &Case, spec: &RunSpec, threads: usize) -> Result<Steady
 /// state restores (magic, version, checksum, dimensions, Mach number, finite values).
 /// Builds one solver; never panics on bad bytes.
 pub fn check_steady_flow(case: &Case, mach: f64, flow: &SteadyFlow) -> Result<(), RunError> {
-    let grid = GridSpec::by_name(&case.tsd.grid).map_err(|e| RunError::Aero(e.to_string()))?;
-    let mut cfg = TsdConfig::new(
-        mach,
-        case.planform.clone(),
-        case.section.clone(),
-        case.flow.alpha_deg,
-    );
-    cfg.gamma = case.flow.gamma;
-    cfg.cross_terms = case.tsd.cross_terms;
-    cfg.grid = grid;
-    let mut solver = Solver::new(cfg).map_err(|e| RunError::Aero(e.to_string()))?;
+    let mut solver =
+        Solver::new(flow_config(case, mach)?).map_err(|e| RunError::Aero(e.to_string()))?;
     let fp = solver.grid_fingerprint();
     if flow.grid_fingerprint != fp {
         return Err(RunError::BadSpec {
@@ -143,11 +134,12 @@ const STATIC_MAX_ITER: usize = 40;
 const STATIC_FLOW_STEPS: usize = 60;
 const STATIC_TOL: f64 = 1e-4;
 
-/// The solver configuration of a case at a run's Mach number and time step.
-pub fn solver_config(case: &Case, spec: &RunSpec, threads: usize) -> Result<TsdConfig, RunError> {
+/// The flow configuration of a case at `mach`: mesh, geometry, gas (the solver's
+/// default time step and one thread).
+fn flow_config(case: &Case, mach: f64) -> Result<TsdConfig, RunError> {
     let grid = GridSpec::by_name(&case.tsd.grid).map_err(|e| RunError::Aero(e.to_string()))?;
     let mut cfg = TsdConfig::new(
-        spec.mach,
+        mach,
         case.planform.clone(),
         case.section.clone(),
         case.flow.alpha_deg,
@@ -155,6 +147,12 @@ pub fn solver_config(case: &Case, spec: &RunSpec, threads: usize) -> Result<TsdC
     cfg.gamma = case.flow.gamma;
     cfg.cross_terms = case.tsd.cross_terms;
     cfg.grid = grid;
+    Ok(cfg)
+}
+
+/// The solver configuration of a case at a run's Mach number and time step.
+pub fn solver_config(case: &Case, spec: &RunSpec, threads: usize) -> Result<TsdConfig, RunError> {
+    let mut cfg = flow_config(case, spec.mach)?;
     cfg.dt = spec.dt_s * spec.velocity_m_s / case.planform.root_chord_m;
     cfg.threads = threads.max(1);
     Ok(cfg)
