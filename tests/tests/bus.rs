@@ -125,8 +125,10 @@ fn sigkill_of_a_worker_mid_run_reruns_its_job_and_keeps_the_boundary() {
     let _g = serial();
     let dir = TempDir::new("kill");
     let machs = [0.5];
-    // Longer runs (about 10x the default test run) so the kill lands mid-run.
-    let (_, case) = small_goland(dir.path(), 24.0, 32, &machs);
+    // Long runs (24 cycles of 640 steps, ~190k steps, a few tenths of a second each) so
+    // that the kill, aimed at the first third of a run seen in a view up to 30 ms old,
+    // lands mid-run even on an idle machine.
+    let (_, case) = small_goland(dir.path(), 24.0, 640, &machs);
     let (setup, model) = strip_setup(&case, &machs);
     let local = local_sweep(&setup, &model, 2);
 

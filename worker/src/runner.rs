@@ -35,10 +35,9 @@ pub fn engine_ending(r: Result<RunEnd, RunError>) -> Ending {
     match r {
         Ok(RunEnd::Completed { steps }) => Ending::Completed { steps },
         Ok(RunEnd::Cancelled { step }) => Ending::Cancelled { step },
-        Err(e @ RunError::Diverged { step, .. }) => Ending::Diverged {
-            step,
-            reason: e.to_string(),
-        },
+        // The bare reason, as the in-process path records it (`collect_run`): the step
+        // travels in its own field, so a distributed record equals a local one.
+        Err(RunError::Diverged { step, reason, .. }) => Ending::Diverged { step, reason },
         Err(e) => Ending::Failed {
             step: e.step(),
             reason: e.to_string(),
