@@ -28,7 +28,8 @@ use std::time::{Duration, Instant};
 pub struct SteadyStats {
     /// Requests answered with a ready flow.
     pub served: u64,
-    /// Leases handed out (computations asked of a worker).
+    /// Leases handed out (computations asked of a worker; a holder asking again is not
+    /// counted twice).
     pub leased: u64,
     /// Requests answered with `Wait`.
     pub waits: u64,
@@ -235,7 +236,12 @@ impl SteadyStore {
                 self.stats.served += 1;
                 Ok(SteadyReply::Ready(f.clone()))
             }
-            Some(Slot::Leased { worker: w, since }) if w != worker => {
+            Some(Slot::Leased { worker: w, .. }) if w == worker => {
+                // The holder asks again (a sibling slot, or a retry): it keeps its lease,
+                // which is not a new computation.
+                Ok(SteadyReply::Compute)
+            }
+            Some(Slot::Leased { worker: w, since }) => {
                 if now.saturating_duration_since(*since) < self.lease_timeout {
                     self.stats.waits += 1;
                     return Ok(SteadyReply::Wait {
@@ -409,7 +415,7 @@ mod tests {
             s.stats,
             SteadyStats {
                 served: 3,
-                leased: 3,
+                leased: 2,
                 waits: 1,
                 stored: 1,
                 duplicates: 1,
