@@ -428,8 +428,6 @@ struct Snap {
     cp_upper: Vec<f64>,
     dcp: Vec<f64>,
     deflection_m: Vec<f64>,
-    /// Upper-surface shock position x/c per spanwise wing station (None: no shock).
-    shocks: Vec<Option<f64>>,
 }
 
 /// Collects the samples and, every `every` steps, the surface pressures.
@@ -440,12 +438,6 @@ struct SnapSink {
     points: Vec<WingPoint>,
     /// Critical pressure coefficient of the flow model (last snapshot's).
     sonic_cp: f64,
-}
-
-/// Wing points per chordwise row (the points are stored row by row from the root).
-fn chordwise_points(pts: &[WingPoint]) -> usize {
-    pts.first()
-        .map_or(0, |p0| pts.iter().take_while(|p| p.eta == p0.eta).count())
 }
 
 impl Sink for SnapSink {
@@ -459,23 +451,12 @@ impl Sink for SnapSink {
         if self.points.is_empty() {
             self.points = s.points.to_vec();
         }
-        let nxw = chordwise_points(s.points);
-        let shocks = if nxw == 0 {
-            Vec::new()
-        } else {
-            let xi: Vec<f64> = s.points[..nxw].iter().map(|p| p.xi).collect();
-            s.cp_upper
-                .chunks(nxw)
-                .map(|row| upper_shock_position(row, &xi, s.sonic_cp))
-                .collect()
-        };
         self.snaps.push(Snap {
             step: s.step,
             t_s: s.t_s,
             cp_upper: s.cp_upper.to_vec(),
             dcp: s.dcp.to_vec(),
             deflection_m: s.deflection_m.to_vec(),
-            shocks,
         });
         self.sonic_cp = s.sonic_cp;
         ControlFlow::Continue(())
@@ -808,21 +789,32 @@ fn write_snapshots(
 /// and, on stderr, per station the range of the shock position over the record's last
 /// two cycles of tip motion (the growing oscillation's largest excursions).
 fn write_shock_motion(out: &Path, tag: &str, semispan_m: f64, sink: &SnapSink) -> Result<()> {
-    let pts = &sink.points;
-    let nxw = chordwise_points(pts);
-    if nxw == 0 || sink.snaps.is_empty() {
+    let grid = SurfaceGrid::from_wing_points(&sink.points);
+    let (nxw, nyw) = (grid.chordwise, grid.rows());
+    if nyw == 0 || sink.snaps.is_empty() {
         return Ok(());
     }
-    let nyw = pts.len() / nxw;
-    let tip = |s: &Snap| s.deflection_m[(nyw - 1) * nxw..].iter().sum::<f64>() / nxw as f64;
+    let tip = |s: &Snap| grid.tip_mean(&s.deflection_m);
+    // Shock position x/c per snapshot and station (None: no shock there).
+    let xi = &grid.chord_fraction[..nxw];
+    let shocks: Vec<Vec<Option<f64>>> = sink
+        .snaps
+        .iter()
+        .map(|s| {
+            s.cp_upper
+                .chunks(nxw)
+                .map(|row| upper_shock_position(row, xi, sink.sonic_cp))
+                .collect()
+        })
+        .collect();
     let mut csv = String::from("step,t_s,tip_deflection_m");
     for j in 0..nyw {
-        let _ = write!(csv, ",shock_xc_y{:.3}m", pts[j * nxw].y_m);
+        let _ = write!(csv, ",shock_xc_y{:.3}m", grid.row_y_m(j));
     }
     csv.push('\n');
-    for s in &sink.snaps {
+    for (s, row) in sink.snaps.iter().zip(&shocks) {
         let _ = write!(csv, "{},{},{}", s.step, s.t_s, tip(s));
-        for x in &s.shocks {
+        for x in row {
             match x {
                 Some(x) => {
                     let _ = write!(csv, ",{x}");
@@ -834,10 +826,7 @@ fn write_shock_motion(out: &Path, tag: &str, semispan_m: f64, sink: &SnapSink) -
     }
     write_file(out, &format!("{tag}-shocks.csv"), &csv)?;
     // The figure: tip deflection and the shock position at four stations against time.
-    let stations: Vec<usize> = [0.1, 0.4, 0.7, 0.9]
-        .iter()
-        .map(|f| ((f * nyw as f64) as usize).min(nyw - 1))
-        .collect();
+    let stations = grid.stations(&[0.1, 0.4, 0.7, 0.9]);
     let colours = ["#1f77b4", "#2ca02c", "#ff7f0e", "#d62728"];
     let mut shock_plot = Plot::new("upper-surface shock position")
         .x_label("t (s)")
@@ -846,14 +835,15 @@ fn write_shock_motion(out: &Path, tag: &str, semispan_m: f64, sink: &SnapSink) -
         let line: Vec<(f64, f64)> = sink
             .snaps
             .iter()
-            .filter_map(|s| s.shocks.get(j).copied().flatten().map(|x| (s.t_s, x)))
+            .zip(&shocks)
+            .filter_map(|(s, row)| row[j].map(|x| (s.t_s, x)))
             .collect();
         shock_plot = shock_plot.series(
             Series::scatter(
                 format!(
                     "y = {:.2} m ({:.0} % span)",
-                    pts[j * nxw].y_m,
-                    100.0 * pts[j * nxw].y_m / semispan_m
+                    grid.row_y_m(j),
+                    100.0 * grid.row_y_m(j) / semispan_m
                 ),
                 line,
             )
@@ -882,20 +872,17 @@ fn write_shock_motion(out: &Path, tag: &str, semispan_m: f64, sink: &SnapSink) -
         sink.snaps[from].t_s, -sink.sonic_cp
     );
     for j in 0..nyw {
-        let xs: Vec<f64> = sink.snaps[from..]
-            .iter()
-            .filter_map(|s| s.shocks.get(j).copied().flatten())
-            .collect();
+        let xs: Vec<f64> = shocks[from..].iter().filter_map(|row| row[j]).collect();
         let n = sink.snaps.len() - from;
         if xs.is_empty() {
-            eprintln!("    y = {:6.3} m: no shock", pts[j * nxw].y_m);
+            eprintln!("    y = {:6.3} m: no shock", grid.row_y_m(j));
             continue;
         }
         let lo = xs.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         eprintln!(
             "    y = {:6.3} m: x/c {lo:.3} .. {hi:.3} (travel {:.3} c), shock in {} of {n} snapshots",
-            pts[j * nxw].y_m,
+            grid.row_y_m(j),
             hi - lo,
             xs.len()
         );
@@ -1194,6 +1181,83 @@ fn bench_command(case_path: &Path, mach: f64, q: f64, steps: u64, threads: usize
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shock-motion table of synthetic snapshots: two stations of six points, a
+    /// supersonic plateau ending at a compression that moves aft by one cell per
+    /// snapshot at the root; the outer station stays subcritical. Each position is the
+    /// exact sonic crossing of the linear interpolant (tolerance 1e-12, rounding), the
+    /// subcritical station's cells are empty, and the tip column is the outer row's
+    /// mean deflection.
+    #[test]
+    fn shock_motion_table_follows_the_sonic_crossing() {
+        let case =
+            Case::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/goland.toml"))
+                .expect("cases/goland.toml");
+        let model = modal_model(&case).unwrap();
+        let spec = run_spec(&case, &model, 0.5, 5000.0, AeroModel::Strip).unwrap();
+        let xi = [0.05, 0.2, 0.4, 0.6, 0.8, 0.95];
+        let points: Vec<WingPoint> = (0..2)
+            .flat_map(|j| {
+                xi.iter().map(move |&x| WingPoint {
+                    xi: x,
+                    eta: j as f64,
+                    x,
+                    x_m: x,
+                    y_m: 3.0 * j as f64,
+                    chord: 1.0,
+                    area: 0.1,
+                    area_m2: 0.1,
+                })
+            })
+            .collect();
+        let cps = -0.3;
+        // Root row: plateau at -0.6 up to point k, then -0.1 behind it.
+        let root = |k: usize| {
+            (0..6)
+                .map(|i| if i <= k { -0.6 } else { -0.1 })
+                .collect::<Vec<f64>>()
+        };
+        let snaps: Vec<Snap> = [2usize, 3]
+            .iter()
+            .enumerate()
+            .map(|(n, &k)| {
+                let mut cp = root(k);
+                cp.extend([-0.1; 6]);
+                Snap {
+                    step: n as u64,
+                    t_s: 0.01 * n as f64,
+                    dcp: vec![0.0; 12],
+                    deflection_m: (0..12).map(|p| if p >= 6 { 0.02 } else { 0.0 }).collect(),
+                    cp_upper: cp,
+                }
+            })
+            .collect();
+        let sink = SnapSink {
+            collector: RunCollector::new(0, spec, "test"),
+            every: Some(1),
+            snaps,
+            points,
+            sonic_cp: cps,
+        };
+        let dir = std::env::temp_dir().join(format!("seed-shocks-{}", std::process::id()));
+        write_shock_motion(&dir, "t", 6.0, &sink).unwrap();
+        let csv = std::fs::read_to_string(dir.join("t-shocks.csv")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let rows: Vec<Vec<&str>> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        assert_eq!(rows.len(), 2);
+        for (row, k) in rows.iter().zip([2usize, 3]) {
+            let want = xi[k] + (cps - -0.6) / (-0.1 - -0.6) * (xi[k + 1] - xi[k]);
+            let got: f64 = row[3].parse().unwrap();
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+            assert_eq!(row[4], "", "no shock at the subcritical station");
+            let tip: f64 = row[2].parse().unwrap();
+            assert!((tip - 0.02).abs() < 1e-15);
+        }
+    }
 
     /// Interpolation of section data: exact at stations, linear between, held beyond.
     #[test]
