@@ -4,7 +4,12 @@
 //! 6 modes), and steps and seconds to a steady solution (the Goland-transonic case at
 //! M 0.875: 4 % parabolic arc, cross terms, dt 0.1, tolerance 1e-5, at most 3000 steps).
 //! Step figures: median (and minimum) of 7 blocks of 40 steps.
-//! Plain `harness = false` bench: `cargo bench -p flutter-engine --bench tsd_step`.
+//! With more than one thread it also prints the cost of one empty fork-join region on a
+//! pool of that size (a `par_iter` over 60 items), entered from outside the pool and
+//! from inside it.
+//! Plain `harness = false` bench: `cargo bench -p flutter-engine --bench tsd_step`;
+//! options after `--`: `--threads 1,2` (the thread counts, default 1 and all cores),
+//! `--step-only` (the plain step figures only: no coupled step, no steady solve).
 
 use flutter_engine::aero::tsd::{Solver, SurfaceMotion, TsdConfig};
 use flutter_proto::case::{Planform, Section};
@@ -69,15 +74,81 @@ fn steady_config(threads: usize) -> TsdConfig {
     c
 }
 
-fn main() {
+/// Median cost, s, of one empty fork-join region (a `par_iter` over 60 items) on a pool
+/// of `threads` threads: entered from a thread outside the pool (`install` per region),
+/// and from inside it (one `install` around all the regions).
+fn empty_region_seconds(threads: usize) -> (f64, f64) {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let mut items = vec![0u64; 60];
+    let n = 2000;
+    let region = |items: &mut [u64], r: u64| {
+        items
+            .par_iter_mut()
+            .for_each(|v| *v = std::hint::black_box(*v + r))
+    };
+    let (mut outside, mut inside) = (Vec::new(), Vec::new());
+    for _ in 0..BLOCKS {
+        let t0 = Instant::now();
+        for r in 0..n {
+            pool.install(|| region(&mut items, r));
+        }
+        outside.push(t0.elapsed().as_secs_f64() / n as f64);
+        let t0 = Instant::now();
+        pool.install(|| {
+            for r in 0..n {
+                region(&mut items, r)
+            }
+        });
+        inside.push(t0.elapsed().as_secs_f64() / n as f64);
+    }
+    (median_min(&mut outside).0, median_min(&mut inside).0)
+}
+
+/// Command-line options (after `--`): `--threads LIST`, `--step-only`.
+struct Options {
+    threads: Vec<usize>,
+    step_only: bool,
+}
+
+fn options() -> Options {
     let all = std::thread::available_parallelism()
         .map(|v| v.get())
         .unwrap_or(1);
-    let mut threads = vec![1];
-    if all > 1 {
-        threads.push(all);
+    let mut o = Options {
+        threads: if all > 1 { vec![1, all] } else { vec![1] },
+        step_only: false,
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--threads" => {
+                let list = args.next().unwrap_or_default();
+                o.threads = list
+                    .split(',')
+                    .map(|t| match t.trim().parse::<usize>() {
+                        Ok(v) if v >= 1 => v,
+                        _ => {
+                            eprintln!("--threads {list}: expected a list of counts >= 1, like 1,2");
+                            std::process::exit(2)
+                        }
+                    })
+                    .collect();
+            }
+            "--step-only" => o.step_only = true,
+            // `cargo bench` passes `--bench`; other harness flags are ignored too.
+            _ => {}
+        }
     }
-    for t in threads {
+    o
+}
+
+fn main() {
+    let opts = options();
+    for &t in &opts.threads {
         let mut s = Solver::new(config(t)).expect("solver");
         let pts = s.grid().points() as f64;
         for _ in 0..20 {
@@ -114,6 +185,17 @@ fn main() {
                 1e9 * c / pts,
                 c / wall
             );
+        }
+        if t > 1 {
+            let (outside, inside) = empty_region_seconds(t);
+            println!(
+                "  empty fork-join region on a pool of {t}: {:.1} us entered from outside the pool, {:.1} us inside it",
+                1e6 * outside,
+                1e6 * inside
+            );
+        }
+        if opts.step_only {
+            continue;
         }
         // Coupled-style step: 6 synthetic mode shapes (bending y^m, torsion x y^m).
         let npts = s.wing_points().len();

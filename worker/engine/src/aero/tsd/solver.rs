@@ -133,7 +133,8 @@ pub struct Solver {
     pub(super) hist_len: usize,
     /// Lag (in steps) of each wake node: ((i - i_te - 1) * nyw + j).
     lag: Vec<f64>,
-    /// Scratch: Newmark-averaged wake jump per wake node (same index as `lag`).
+    /// Scratch: Newmark-averaged wake jump per xi plane and wing station (i * nyw + j;
+    /// written and read by the plane pass of each wake plane, i > i_te).
     gamma_eff: Vec<f64>,
     /// Scratch: trailing-edge jump at t^{n+1} per wing station (the iterate's).
     g_next: Vec<f64>,
@@ -545,7 +546,7 @@ impl Solver {
             hist: vec![0.0; hist_len * nyw],
             hist_len,
             lag,
-            gamma_eff: vec![0.0; nwake * nyw],
+            gamma_eff: vec![0.0; ni * nyw],
             g_next: vec![0.0; nyw],
             step_index: 0,
             pool,
@@ -647,40 +648,13 @@ impl Solver {
         up - lo
     }
 
-    #[inline]
-    fn hist_at(&self, j: usize, step: i64) -> f64 {
-        let h = self.hist_len as i64;
-        self.hist[j * self.hist_len + step.rem_euclid(h) as usize]
-    }
-
-    /// Trailing-edge jump at fractional time level q (steps), levels above n taken
-    /// from `g_next` (level n+1).
-    #[inline]
-    fn gamma_hist(&self, j: usize, q: f64) -> f64 {
-        let n = self.step_index as i64;
-        let qf = q.floor();
-        let th = q - qf;
-        let q0 = qf as i64;
-        let val = |s: i64| -> f64 {
-            if s > n {
-                self.g_next[j]
-            } else {
-                self.hist_at(j, s)
-            }
-        };
-        (1.0 - th) * val(q0) + th * val(q0 + 1)
-    }
-
-    fn update_gamma_eff(&mut self) {
-        let nyw = self.grid.ny_wing();
-        let n = self.step_index as f64;
-        for idx in 0..self.lag.len() {
-            let j = idx % nyw;
-            let l = self.lag[idx];
-            let v = BETA * self.gamma_hist(j, n + 1.0 - l)
-                + (1.0 - 2.0 * BETA) * self.gamma_hist(j, n - l)
-                + BETA * self.gamma_hist(j, n - 1.0 - l);
-            self.gamma_eff[idx] = v;
+    /// The trailing-edge jump history as the wake reads it.
+    fn wake_history(&self) -> WakeHistory<'_> {
+        WakeHistory {
+            hist: &self.hist,
+            len: self.hist_len,
+            g_next: &self.g_next,
+            step: self.step_index,
         }
     }
 
@@ -745,11 +719,31 @@ impl Solver {
     }
 
     /// Advances one time step. No allocation, no I/O.
+    ///
+    /// With a pool, the whole step runs inside it (one `install`): the thread that
+    /// calls `step` hands the step to the pool once and its stages' parallel regions
+    /// fork and join between the pool's own threads, which stay awake between them.
+    /// Entering the pool from outside costs a wake-up of a sleeping thread each way
+    /// (about 20 us on a 2-vCPU KVM guest, bench/tsd-step.md), once per step instead of
+    /// once per parallel region.
     pub fn step(&mut self) -> Result<StepInfo, TsdError> {
+        match self.pool.take() {
+            Some(pool) => {
+                let r = pool.install(|| self.step_stages(Some(&pool)));
+                self.pool = Some(pool);
+                r
+            }
+            None => self.step_stages(None),
+        }
+    }
+
+    /// The stages of one step, their parallel regions on `pool` (the caller runs
+    /// inside it) or on this thread.
+    fn step_stages(&mut self, pool: Option<&rayon::ThreadPool>) -> Result<StepInfo, TsdError> {
         self.surface_stage();
         for it in 0..self.cfg.subiterations {
             self.wake_stage(it);
-            self.factor_stages(it);
+            self.factor_stages(it, pool);
         }
         let checked = self.check_stage();
         // The update stage left the next step's Newmark average in `psi`, valid once
@@ -784,35 +778,36 @@ impl Solver {
         }
         let n = self.step_index as i64;
         for j in 0..self.grid.ny_wing() {
-            self.g_next[j] = if n >= 1 {
-                2.0 * self.hist_at(j, n) - self.hist_at(j, n - 1)
+            let h = self.wake_history();
+            let g = if n >= 1 {
+                2.0 * h.at(j, n) - h.at(j, n - 1)
             } else {
-                self.hist_at(j, n)
+                h.at(j, n)
             };
+            self.g_next[j] = g;
         }
     }
 
-    /// Stage: the wake jump of subiteration `it` (after the first, the trailing-edge
-    /// jump is taken from the iterate), Newmark-averaged along the wake.
+    /// Stage: the trailing-edge jump at t^{n+1} of subiteration `it` > 0, taken from
+    /// the iterate (the wake's Newmark-averaged jump follows from it in the plane pass
+    /// of each wake plane).
     fn wake_stage(&mut self, it: usize) {
         if it > 0 {
             for j in 0..self.grid.ny_wing() {
                 self.g_next[j] = self.gamma_te(&self.iter, LEV_NEXT, j);
             }
         }
-        self.update_gamma_eff();
     }
 
     /// Stages of one factored pass: Newmark average, plane pass (residual, xi rows,
     /// zeta and eta factors), xi sweep, update with the checks. The iterate read is
     /// phi^n in the first pass, the previous pass's result after; the result is left
     /// in `next`.
-    fn factor_stages(&mut self, it: usize) {
+    fn factor_stages(&mut self, it: usize, pool: Option<&rayon::ThreadPool>) {
         if it > 0 {
             std::mem::swap(&mut self.iter, &mut self.next);
         }
         let st = &self.st;
-        let pool = self.pool.as_ref();
         let plane = st.nj * st.nk;
         let iter: &[f64] = if it == 0 { &self.phi } else { &self.iter };
         if it == 0 && !self.psi_ready {
@@ -828,11 +823,41 @@ impl Solver {
             iter,
             s_up: &self.s_up_eff,
             s_lo: &self.s_lo_eff,
-            gamma: &self.gamma_eff,
         };
-        run(pool, &mut self.rows, 5 * plane, |i, out| {
-            st.plane_pass(&lv, i, out)
-        });
+        let wake = WakeHistory {
+            hist: &self.hist,
+            len: self.hist_len,
+            g_next: &self.g_next,
+            step: self.step_index,
+        };
+        let (lag, nyw, i_te) = (&self.lag, self.grid.ny_wing(), self.grid.i_te);
+        // Per xi plane: in a wake plane, the Newmark-averaged jump of its wake nodes
+        // (at the delays of `lag`), then the residual, xi rows and zeta and eta
+        // factors.
+        let body = |(i, (out, gamma)): (usize, (&mut [f64], &mut [f64]))| {
+            if i > i_te {
+                let iw = i - i_te - 1;
+                for (j, g) in gamma.iter_mut().enumerate() {
+                    *g = wake.newmark(j, lag[iw * nyw + j]);
+                }
+            }
+            st.plane_pass(&lv, i, out, gamma)
+        };
+        match pool {
+            Some(p) => p.install(|| {
+                self.rows
+                    .par_chunks_mut(5 * plane)
+                    .zip(self.gamma_eff.par_chunks_mut(nyw))
+                    .enumerate()
+                    .for_each(body)
+            }),
+            None => self
+                .rows
+                .chunks_mut(5 * plane)
+                .zip(self.gamma_eff.chunks_mut(nyw))
+                .enumerate()
+                .for_each(body),
+        }
         let rows = &self.rows;
         run(pool, &mut self.w, st.xi_block_len(), |b, w| {
             st.xi_sweep(rows, b, w)
@@ -908,6 +933,52 @@ impl Solver {
             let g = self.gamma_te(&self.phi, LEV_N, j);
             self.hist[j * self.hist_len + s.rem_euclid(hl) as usize] = g;
         }
+    }
+}
+
+/// The trailing-edge jump history: a ring of `len` levels per wing station, and the
+/// jump at t^{n+1} (the iterate's) for the levels above `step` (n).
+struct WakeHistory<'a> {
+    hist: &'a [f64],
+    len: usize,
+    g_next: &'a [f64],
+    step: u64,
+}
+
+impl WakeHistory<'_> {
+    /// The jump of station j at time level `step` (at most n).
+    #[inline]
+    fn at(&self, j: usize, step: i64) -> f64 {
+        let h = self.len as i64;
+        self.hist[j * self.len + step.rem_euclid(h) as usize]
+    }
+
+    /// The jump of station j at fractional time level q (steps), linear between
+    /// levels, the levels above n taken from `g_next` (level n+1).
+    #[inline]
+    fn interpolated(&self, j: usize, q: f64) -> f64 {
+        let n = self.step as i64;
+        let qf = q.floor();
+        let th = q - qf;
+        let q0 = qf as i64;
+        let val = |s: i64| -> f64 {
+            if s > n {
+                self.g_next[j]
+            } else {
+                self.at(j, s)
+            }
+        };
+        (1.0 - th) * val(q0) + th * val(q0 + 1)
+    }
+
+    /// The Newmark-averaged jump of a wake node of station j that lags the trailing
+    /// edge by `lag` steps.
+    #[inline]
+    fn newmark(&self, j: usize, lag: f64) -> f64 {
+        let n = self.step as f64;
+        BETA * self.interpolated(j, n + 1.0 - lag)
+            + (1.0 - 2.0 * BETA) * self.interpolated(j, n - lag)
+            + BETA * self.interpolated(j, n - 1.0 - lag)
     }
 }
 

@@ -246,8 +246,6 @@ pub(super) struct Levels<'a> {
     /// Newmark-averaged tangency fluxes per wing cell (j * nxw + i - i_le).
     pub s_up: &'a [f64],
     pub s_lo: &'a [f64],
-    /// Newmark-averaged wake jump per wake node ((i - i_te - 1) * nyw + j).
-    pub gamma: &'a [f64],
 }
 
 /// Checks of one xi plane of a new iterate.
@@ -298,8 +296,9 @@ impl Stencil {
     }
 
     /// Residual, xi-factor rows and the zeta and eta factors of xi plane `i`; `out`
-    /// holds the plane's five row blocks (see the module documentation).
-    pub fn plane_pass(&self, lv: &Levels, i: usize, out: &mut [f64]) {
+    /// holds the plane's five row blocks (see the module documentation); `gamma`, in a
+    /// wake plane, the Newmark-averaged wake jump of each wing station.
+    pub fn plane_pass(&self, lv: &Levels, i: usize, out: &mut [f64], gamma: &[f64]) {
         let plane = self.nj * self.nk;
         let (rhs, rest) = out.split_at_mut(plane);
         let (l2, rest) = rest.split_at_mut(plane);
@@ -318,10 +317,10 @@ impl Stencil {
         }
         for j in 0..self.nj {
             match (self.general, i >= 2) {
-                (false, true) => self.interior_line::<false, true>(lv, i, j, &mut rows),
-                (false, false) => self.interior_line::<false, false>(lv, i, j, &mut rows),
-                (true, true) => self.interior_line::<true, true>(lv, i, j, &mut rows),
-                (true, false) => self.interior_line::<true, false>(lv, i, j, &mut rows),
+                (false, true) => self.interior_line::<false, true>(lv, i, j, &mut rows, gamma),
+                (false, false) => self.interior_line::<false, false>(lv, i, j, &mut rows, gamma),
+                (true, true) => self.interior_line::<true, true>(lv, i, j, &mut rows, gamma),
+                (true, false) => self.interior_line::<true, false>(lv, i, j, &mut rows, gamma),
             }
         }
         // Factors applied in the order zeta, eta, xi: the zeta operator changes
@@ -385,6 +384,7 @@ impl Stencil {
         i: usize,
         j: usize,
         rows: &mut Rows,
+        gamma: &[f64],
     ) {
         let (nj, nk) = (self.nj, self.nk);
         let o = j * nk;
@@ -455,7 +455,7 @@ impl Stencil {
                     0.0
                 };
                 let wing = || j * (self.i_te + 1 - self.i_le) + i - self.i_le;
-                let wake = || lv.gamma[(i - self.i_te - 1) * (self.j_tip + 1) + j];
+                let wake = || gamma[j];
                 let zp = if k + 1 == nk {
                     if slope > 0.0 {
                         -self.mach * pt - slope * ux(k)
@@ -753,13 +753,21 @@ impl Stencil {
             let cur = &iter[i * plane + line0..][..len];
             let ph = &phi[i * plane + line0..][..len];
             let dst = &mut out[line0..][..len];
-            sum_sq += update_line(cur, &wb[i * len..][..len], ph, dst);
-            if has_next {
-                let cur_n = &iter[(i + 1) * plane + line0..][..len];
-                let w_n = &wb[(i + 1) * len..][..len];
-                for (q, j) in (line0 / nk..(line0 + len) / nk).enumerate() {
+            let w_i = &wb[i * len..][..len];
+            // One sum per zeta line, added in eta order: the plane's sum does not
+            // depend on the block size.
+            for (q, j) in (line0 / nk..(line0 + len) / nk).enumerate() {
+                let r = q * nk..(q + 1) * nk;
+                sum_sq += update_line(
+                    &cur[r.clone()],
+                    &w_i[r.clone()],
+                    &ph[r.clone()],
+                    &mut dst[r.clone()],
+                );
+                if has_next {
+                    let cur_n = &iter[(i + 1) * plane + line0..][..len];
+                    let w_n = &wb[(i + 1) * len..][..len];
                     let inv = 1.0 / (self.chord[j] * self.hx[i]);
-                    let r = q * nk..(q + 1) * nk;
                     max_u = max_u.max(max_u_line(&dst[r.clone()], &cur_n[r.clone()], &w_n[r], inv));
                 }
             }
@@ -814,7 +822,7 @@ impl Stencil {
 }
 
 /// Eta stations per block of the xi sweep (the unit of its parallel work).
-const XI_BLOCK_STATIONS: usize = 4;
+const XI_BLOCK_STATIONS: usize = 2;
 
 /// Per-line constants of the residual assembly.
 #[derive(Debug, Clone, Copy)]

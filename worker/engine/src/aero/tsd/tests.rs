@@ -973,3 +973,52 @@ fn shock_finder_ignores_the_leading_edge_peak_near_the_tip() {
     let mid = shocks[near(0.5)].expect("a shock at mid-semispan");
     assert!((0.45..0.75).contains(&mid), "{mid}");
 }
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    // Every parallel stage splits its work by xi plane or by block of eta stations and
+    // every sum has a fixed order, so the thread count must not change a single bit
+    // (no tolerance). The swept, tapered AGARD 445.6 planform with the cross terms
+    // takes the general flux path; transonic (M 0.9, a shock), with surface motion
+    // (the wake's jump history moves) and with two subiterations as well as one.
+    let (pf, sec) = agard_445_6();
+    for subiterations in [1, 2] {
+        let run = |threads: usize| {
+            let mut c = TsdConfig::new(0.9, pf.clone(), sec.clone(), 1.0);
+            c.cross_terms = true;
+            c.grid = GridSpec::coarse();
+            c.dt = 0.1;
+            c.subiterations = subiterations;
+            c.threads = threads;
+            let mut s = Solver::new(c).unwrap();
+            let n = s.wing_points().len();
+            let mut m = SurfaceMotion::zeros(n);
+            let mut infos = Vec::new();
+            for step in 0..60 {
+                let a = 0.01 * (0.3 * step as f64).sin();
+                m.slope_upper.fill(a);
+                m.slope_lower.fill(a);
+                m.velocity_upper.fill(0.5 * a);
+                m.velocity_lower.fill(0.5 * a);
+                s.set_surface(&m).unwrap();
+                let i = s.step().unwrap();
+                infos.push((i.residual.to_bits(), i.max_u.to_bits()));
+            }
+            let bits: Vec<u64> = s.phi().iter().map(|v| v.to_bits()).collect();
+            (bits, infos)
+        };
+        let one = run(1);
+        assert!(one.0.iter().any(|&b| f64::from_bits(b) != 0.0));
+        for threads in [2, 3] {
+            let other = run(threads);
+            assert!(
+                one.1 == other.1,
+                "{subiterations} subiterations, {threads} threads: step residuals or |phi_x| differ"
+            );
+            assert!(
+                one.0 == other.0,
+                "{subiterations} subiterations, {threads} threads: phi differs"
+            );
+        }
+    }
+}

@@ -1,0 +1,47 @@
+#!/bin/sh
+# Two threads on one TSD run: what the machine allows and what the solver gets.
+#
+#   bench/tsd-threads.sh ROUNDS BIN [BIN ...]
+#
+# BIN: a tsd_step bench binary (`cargo bench -p flutter-engine --bench tsd_step
+# --no-run` prints its path; copy it aside to compare two builds). Each round runs,
+# for every BIN in turn (so that before and after alternate under the same load):
+#   alone  one 1-thread process (`--threads 1 --step-only`)
+#   pair   two 1-thread processes at the same time (each one's ms/step): if they slow
+#          each other down, the two CPUs share a bottleneck (SMT siblings on the host,
+#          cache or memory bandwidth) that no threading can get around
+#   two    one 2-thread process (`--threads 2 --step-only`)
+# and prints one line per BIN: ms/step (median of the bench's 7 blocks of 40 steps),
+# with the load average first. The bench binary's own lines are kept in $OUT (default
+# /tmp/tsd-threads.log).
+set -eu
+rounds=$1
+shift
+out=${OUT:-/tmp/tsd-threads.log}
+: >"$out"
+ms() { sed -n 's/.*thread(s): \([0-9.]*\) ms\/step.*/\1/p' "$1" | head -n 1; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+echo "round bin load1 alone pair_a pair_b two alone/two"
+r=1
+while [ "$r" -le "$rounds" ]; do
+    b=0
+    for bin in "$@"; do
+        b=$((b + 1))
+        load=$(cut -d ' ' -f 1 /proc/loadavg)
+        "$bin" --threads 1 --step-only >"$tmp/alone"
+        "$bin" --threads 1 --step-only >"$tmp/pa" &
+        pa=$!
+        "$bin" --threads 1 --step-only >"$tmp/pb"
+        wait "$pa"
+        "$bin" --threads 2 --step-only >"$tmp/two"
+        for f in alone pa pb two; do
+            echo "== round $r bin $b ($bin) $f" >>"$out"
+            cat "$tmp/$f" >>"$out"
+        done
+        a=$(ms "$tmp/alone")
+        t=$(ms "$tmp/two")
+        echo "$r $b $load $a $(ms "$tmp/pa") $(ms "$tmp/pb") $t $(echo "$a $t" | awk '{ printf "%.2f", $1 / $2 }')"
+    done
+    r=$((r + 1))
+done
