@@ -130,6 +130,9 @@ pub struct PointArgs {
     pub out: Option<PathBuf>,
     #[arg(long)]
     pub json: bool,
+    /// Threads of the flow solver within the run (TSD runs).
+    #[arg(long, value_name = "M", default_value_t = 1)]
+    pub solver_threads: usize,
 }
 
 /// `flutter point CASE --mach M --q Q`.
@@ -138,6 +141,12 @@ pub fn point(a: &PointArgs) -> Result<()> {
     let aero = AeroModel::from(a.aero);
     check_mach(a.mach, aero)?;
     check_q(a.q_pa)?;
+    if a.solver_threads == 0 || a.solver_threads > 1024 {
+        bail!(
+            "--solver-threads {}: must be from 1 to 1024",
+            a.solver_threads
+        );
+    }
     let model = load_model(&case)?;
     let mut spec = run_spec(&case, &model, a.mach, a.q_pa, aero).context("planning the run")?;
     if let Some(s) = a.steps {
@@ -174,7 +183,10 @@ pub fn point(a: &PointArgs) -> Result<()> {
     let rec = collect_run_observed(
         &case,
         &spec,
-        &RunContext::default(),
+        &RunContext {
+            threads: a.solver_threads,
+            ..RunContext::default()
+        },
         &mut collector,
         &mut |s| {
             progress.status(

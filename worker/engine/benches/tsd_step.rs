@@ -9,7 +9,8 @@
 //! from inside it.
 //! Plain `harness = false` bench: `cargo bench -p flutter-engine --bench tsd_step`;
 //! options after `--`: `--threads 1,2` (the thread counts, default 1 and all cores),
-//! `--step-only` (the plain step figures only: no coupled step, no steady solve).
+//! `--step-only` (the plain step figures only: no fork-join cost, no coupled step, no
+//! steady solve).
 
 use flutter_engine::aero::tsd::{Solver, SurfaceMotion, TsdConfig};
 use flutter_proto::case::{Planform, Section};
@@ -186,6 +187,9 @@ fn main() {
                 c / wall
             );
         }
+        if opts.step_only {
+            continue;
+        }
         if t > 1 {
             let (outside, inside) = empty_region_seconds(t);
             println!(
@@ -193,9 +197,6 @@ fn main() {
                 1e6 * outside,
                 1e6 * inside
             );
-        }
-        if opts.step_only {
-            continue;
         }
         // Coupled-style step: 6 synthetic mode shapes (bending y^m, torsion x y^m).
         let npts = s.wing_points().len();
