@@ -14,11 +14,25 @@
 # and prints one line per BIN: ms/step (median of the bench's 7 blocks of 40 steps),
 # with the load average first. The bench binary's own lines are kept in $OUT (default
 # /tmp/tsd-threads.log).
+#
+# On a machine shared with other work, FIFO=1 (root) runs every bench process under
+# `chrt -f 10` (real-time FIFO priority: the machine's other processes wait while it
+# runs, a few seconds in all) and pins the pair to CPUs 0 and 1 (`taskset`), so that
+# the figures are those of an idle machine; the load average printed is then the
+# other work that was held back.
 set -eu
 rounds=$1
 shift
 out=${OUT:-/tmp/tsd-threads.log}
 : >"$out"
+run() { "$@"; }
+pin0() { "$@"; }
+pin1() { "$@"; }
+if [ "${FIFO:-0}" = 1 ]; then
+    run() { chrt -f 10 "$@"; }
+    pin0() { chrt -f 10 taskset -c 0 "$@"; }
+    pin1() { chrt -f 10 taskset -c 1 "$@"; }
+fi
 ms() { sed -n 's/.*thread(s): \([0-9.]*\) ms\/step.*/\1/p' "$1" | head -n 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -29,12 +43,12 @@ while [ "$r" -le "$rounds" ]; do
     for bin in "$@"; do
         b=$((b + 1))
         load=$(cut -d ' ' -f 1 /proc/loadavg)
-        "$bin" --threads 1 --step-only >"$tmp/alone"
-        "$bin" --threads 1 --step-only >"$tmp/pa" &
+        pin0 "$bin" --threads 1 --step-only >"$tmp/alone"
+        pin1 "$bin" --threads 1 --step-only >"$tmp/pa" &
         pa=$!
-        "$bin" --threads 1 --step-only >"$tmp/pb"
+        pin0 "$bin" --threads 1 --step-only >"$tmp/pb"
         wait "$pa"
-        "$bin" --threads 2 --step-only >"$tmp/two"
+        run "$bin" --threads 2 --step-only >"$tmp/two"
         for f in alone pa pb two; do
             echo "== round $r bin $b ($bin) $f" >>"$out"
             cat "$tmp/$f" >>"$out"

@@ -54,8 +54,9 @@
 //!   The first iterate uses the trailing-edge jump extrapolated linearly to t^{n+1}
 //!   (with the jump held at t^n the single pass was first order in time). Optional
 //!   subiterations remove the factorisation and linearisation errors.
-//!   Lines of every sweep are spread over a persistent rayon pool; the lines of a
-//!   sweep are solved together, each elimination step running across them.
+//!   Lines of every sweep are spread over a persistent rayon pool, which a step
+//!   enters once; the lines of a sweep are solved together, each elimination step
+//!   running across them. The result does not depend on the thread count.
 //! * Steady solutions ([`Solver::steady`]): the same scheme marched with a cycled
 //!   sequence of pseudo time steps (1 to 100 times the configured one), each cycle
 //!   checked by a step at the configured time step from a steady past; a steady

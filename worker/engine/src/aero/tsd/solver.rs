@@ -724,8 +724,9 @@ impl Solver {
     /// calls `step` hands the step to the pool once and its stages' parallel regions
     /// fork and join between the pool's own threads, which stay awake between them.
     /// Entering the pool from outside costs a wake-up of a sleeping thread each way
-    /// (about 20 us on a 2-vCPU KVM guest, bench/tsd-step.md), once per step instead of
-    /// once per parallel region.
+    /// (4-5 us on an idle 2-vCPU KVM guest, 20-30 us when other processes are
+    /// runnable: bench/tsd-step.md), now once per step instead of once per parallel
+    /// region.
     pub fn step(&mut self) -> Result<StepInfo, TsdError> {
         match self.pool.take() {
             Some(pool) => {

@@ -753,21 +753,13 @@ impl Stencil {
             let cur = &iter[i * plane + line0..][..len];
             let ph = &phi[i * plane + line0..][..len];
             let dst = &mut out[line0..][..len];
-            let w_i = &wb[i * len..][..len];
-            // One sum per zeta line, added in eta order: the plane's sum does not
-            // depend on the block size.
-            for (q, j) in (line0 / nk..(line0 + len) / nk).enumerate() {
-                let r = q * nk..(q + 1) * nk;
-                sum_sq += update_line(
-                    &cur[r.clone()],
-                    &w_i[r.clone()],
-                    &ph[r.clone()],
-                    &mut dst[r.clone()],
-                );
-                if has_next {
-                    let cur_n = &iter[(i + 1) * plane + line0..][..len];
-                    let w_n = &wb[(i + 1) * len..][..len];
+            sum_sq += update_line(cur, &wb[i * len..][..len], ph, dst);
+            if has_next {
+                let cur_n = &iter[(i + 1) * plane + line0..][..len];
+                let w_n = &wb[(i + 1) * len..][..len];
+                for (q, j) in (line0 / nk..(line0 + len) / nk).enumerate() {
                     let inv = 1.0 / (self.chord[j] * self.hx[i]);
+                    let r = q * nk..(q + 1) * nk;
                     max_u = max_u.max(max_u_line(&dst[r.clone()], &cur_n[r.clone()], &w_n[r], inv));
                 }
             }
@@ -822,7 +814,7 @@ impl Stencil {
 }
 
 /// Eta stations per block of the xi sweep (the unit of its parallel work).
-const XI_BLOCK_STATIONS: usize = 2;
+const XI_BLOCK_STATIONS: usize = 4;
 
 /// Per-line constants of the residual assembly.
 #[derive(Debug, Clone, Copy)]
