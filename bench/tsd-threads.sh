@@ -12,7 +12,9 @@
 #          cache or memory bandwidth) that no threading can get around
 #   two    one 2-thread process (`--threads 2 --step-only`)
 # and prints one line per BIN: ms/step (median of the bench's 7 blocks of 40 steps),
-# with the load average first. The bench binary's own lines are kept in $OUT (default
+# with the load average first, and the pair's wall time over the lone run's (about 1
+# when the two processes did run at the same time, 2 when they took turns: then the
+# pair's figures say nothing). The bench binary's own lines are kept in $OUT (default
 # /tmp/tsd-threads.log).
 #
 # On a machine shared with other work, FIFO=1 (root) runs every bench process under
@@ -36,18 +38,21 @@ fi
 ms() { sed -n 's/.*thread(s): \([0-9.]*\) ms\/step.*/\1/p' "$1" | head -n 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "round bin load1 alone pair_a pair_b two alone/two"
+echo "round bin load1 alone pair_a pair_b two alone/two pair_wall/alone_wall"
 r=1
 while [ "$r" -le "$rounds" ]; do
     b=0
     for bin in "$@"; do
         b=$((b + 1))
         load=$(cut -d ' ' -f 1 /proc/loadavg)
+        t0=$(date +%s%N)
         pin0 "$bin" --threads 1 --step-only >"$tmp/alone"
+        t1=$(date +%s%N)
         pin1 "$bin" --threads 1 --step-only >"$tmp/pa" &
         pa=$!
         pin0 "$bin" --threads 1 --step-only >"$tmp/pb"
         wait "$pa"
+        t2=$(date +%s%N)
         run "$bin" --threads 2 --step-only >"$tmp/two"
         for f in alone pa pb two; do
             echo "== round $r bin $b ($bin) $f" >>"$out"
@@ -55,7 +60,7 @@ while [ "$r" -le "$rounds" ]; do
         done
         a=$(ms "$tmp/alone")
         t=$(ms "$tmp/two")
-        echo "$r $b $load $a $(ms "$tmp/pa") $(ms "$tmp/pb") $t $(echo "$a $t" | awk '{ printf "%.2f", $1 / $2 }')"
+        echo "$r $b $load $a $(ms "$tmp/pa") $(ms "$tmp/pb") $t $(echo "$a $t" | awk '{ printf "%.2f", $1 / $2 }') $(echo "$t0 $t1 $t2" | awk '{ printf "%.2f", ($3 - $2) / ($2 - $1) }')"
     done
     r=$((r + 1))
 done
