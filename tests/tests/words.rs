@@ -68,6 +68,19 @@ fn bad_arguments_are_refused_before_the_bus_is_opened() {
             vec!["point", case, "--mach", "0.5", "--q", "1e300"],
             "--q 1e300",
         ),
+        (
+            vec![
+                "point",
+                case,
+                "--mach",
+                "0.5",
+                "--q",
+                "1000",
+                "--solver-threads",
+                "0",
+            ],
+            "--solver-threads 0: must be from 1 to 1024",
+        ),
     ] {
         let (code, err) = run("flutter", &args);
         assert_eq!(code, Some(2), "{args:?}: {err}");
