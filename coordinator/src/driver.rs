@@ -572,10 +572,11 @@ mod tests {
     #[test]
     fn matched_point_sweep_in_the_standard_atmosphere() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases");
-        let text = std::fs::read_to_string(dir.join("goland.toml"))
-            .unwrap()
-            .replace("velocity_m_s = 136.98", "atmosphere = \"isa\"");
-        let case = Case::from_toml_str(&text, "goland-isa.toml", &dir).unwrap();
+        let case = Case::from_file(dir.join("goland-isa.toml")).expect("cases/goland-isa.toml");
+        assert!(
+            case.flight.envelope.is_some(),
+            "the shipped case states an envelope"
+        );
         let model = modal_model(&case).unwrap();
         let mach = 0.7;
         let (out, _) = sweep(&case, &[mach], None, Vec::new());

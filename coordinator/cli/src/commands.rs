@@ -389,7 +389,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             ] {
                 flutter_engine::plan::flight_condition(&case, m, q).with_context(|| {
                     format!(
-                        "case {:?}: {field} = {q} Pa at Mach {m}: the standard atmosphere (-2 km to 32 km) has no matched point; narrow the case's Q range or its Mach numbers",
+                        "case {:?}: {field} = {q} Pa at Mach {m}: narrow the case's Q range or its Mach numbers",
                         case.name
                     )
                 })?;

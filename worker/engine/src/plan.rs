@@ -19,11 +19,13 @@ pub enum PlanError {
     Velocity(f64),
     #[error("the run would take {steps} steps, more than the limit of {limit}")]
     TooManySteps { steps: u64, limit: u64 },
-    #[error("Mach {mach}, Q {q_pa} Pa: no matched point in the standard atmosphere: {source}")]
+    /// (The atmosphere's reason is part of the message, not a `source`, so that an
+    /// error chain prints it once.)
+    #[error("Mach {mach}, Q {q_pa} Pa: no matched point in the standard atmosphere: {reason}")]
     Atmosphere {
         mach: f64,
         q_pa: f64,
-        source: crate::atmosphere::AtmosphereError,
+        reason: crate::atmosphere::AtmosphereError,
     },
 }
 
@@ -49,7 +51,7 @@ pub fn flight_condition(case: &Case, mach: f64, q_pa: f64) -> Result<FlightCondi
         Some(v) => (v, None),
         None => {
             let p = crate::atmosphere::matched_point(mach, q_pa)
-                .map_err(|source| PlanError::Atmosphere { mach, q_pa, source })?;
+                .map_err(|reason| PlanError::Atmosphere { mach, q_pa, reason })?;
             (p.true_airspeed_m_s, Some(p))
         }
     };
@@ -174,5 +176,31 @@ pub fn tsd_early_stop(omega_min_rad_s: f64, dt_s: f64, sample_stride: u64) -> Ea
         check_every_steps: every * stride,
         min_steps: (EARLY_STOP_MIN_CYCLES * cycle_steps).ceil() as u64,
         zeta_tolerance: EARLY_STOP_ZETA_TOLERANCE,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A (Mach, Q) with no matched point in the standard atmosphere is refused with a
+    /// message naming both and the atmosphere's reason, once: the reason is not also
+    /// the error's `source`, which an error chain (anyhow) would print a second time.
+    #[test]
+    fn an_unmatched_point_names_mach_q_and_the_reason_once() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/goland-isa.toml");
+        let case = Case::from_file(path).expect("cases/goland-isa.toml");
+        // p = 2 Q / (gamma M^2) = 635 kPa: deeper than the table's -2 km.
+        let e = flight_condition(&case, 0.3, 40_000.0).unwrap_err();
+        let msg = e.to_string();
+        for want in [
+            "Mach 0.3",
+            "Q 40000 Pa",
+            "outside the standard atmosphere's table",
+        ] {
+            assert!(msg.contains(want), "{msg:?} lacks {want:?}");
+        }
+        assert!(std::error::Error::source(&e).is_none(), "{msg}");
+        assert!(flight_condition(&case, 0.5, 8_000.0).is_ok());
     }
 }
