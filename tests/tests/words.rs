@@ -256,3 +256,66 @@ fn a_journalled_infrastructure_failure_is_rerun_on_resume() {
     let after = std::fs::read_to_string(out.join("boundary.json")).unwrap();
     assert_eq!(after, clean, "the boundary after the re-run differs");
 }
+
+/// `flutter steady` and `flutter static` show their status line (steps, residual
+/// against its peak; static iterations) only on a terminal: with standard error piped
+/// there is no carriage return and no escape sequence in it. So that this is not the
+/// test of a command that never shows anything, the same commands on a terminal (the
+/// pseudo-terminal of util-linux's script(1), where it is installed) do draw the line,
+/// and with `--json` stay quiet there too.
+#[test]
+fn steady_and_static_progress_only_on_a_terminal() {
+    let dir = TempDir::new("progress");
+    let (case, _) = coarse_goland_transonic(dir.path());
+    let case = case.to_str().unwrap();
+    let steady = ["steady", case, "--mach", "0.85", "--alpha", "1"];
+    let statics = [
+        "static", case, "--mach", "0.85", "--q", "5000", "--alpha", "1",
+    ];
+    let bin = bin_path("flutter");
+    for args in [&steady[..], &statics[..]] {
+        let mut p = Proc::spawn("flutter", &bin, args, &[("RUST_LOG", "warn")]);
+        let st = p.wait_exit(Duration::from_secs(120));
+        let err = p.stderr();
+        assert!(st.success(), "{args:?}: {err}");
+        assert!(
+            !err.contains('\r') && !err.contains('\x1b'),
+            "{args:?} drew a status line on a pipe: {err:?}"
+        );
+    }
+    let script = std::path::Path::new("/usr/bin/script");
+    if !script.is_file() {
+        eprintln!("no /usr/bin/script: the terminal half of this test is left out");
+        return;
+    }
+    let on_terminal = |args: &[&str]| -> String {
+        let line = std::iter::once(bin.to_str().unwrap())
+            .chain(args.iter().copied())
+            .collect::<Vec<_>>()
+            .join(" ");
+        let out = Command::new(script)
+            .args(["-qec", &line, "/dev/null"])
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .output()
+            .expect("running script(1)");
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(out.status.success(), "{line}: {text}");
+        text
+    };
+    let t = on_terminal(&steady);
+    assert!(
+        t.contains("\r\x1b[2Ksteady flow: step ") && t.contains("of its peak"),
+        "no steady status line on a terminal: {t:?}"
+    );
+    let t = on_terminal(&statics);
+    assert!(
+        t.contains("\r\x1b[2Kstatic rigid flow: step ")
+            && t.contains("\r\x1b[2Kstatic aeroelastic (Eq. 32): iteration "),
+        "no static status lines on a terminal: {t:?}"
+    );
+    let mut json = steady.to_vec();
+    json.push("--json");
+    let t = on_terminal(&json);
+    assert!(!t.contains('\x1b'), "--json drew a status line: {t:?}");
+}

@@ -1,9 +1,12 @@
 //! `flutter static`: the static aeroelastic state (seed paper Eq. 32) of a case at one
 //! Mach number and dynamic pressure, with its convergence history.
 
+use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
+use flutter_engine::aero::tsd::SteadyProgress;
 use flutter_engine::aeroelastic::tsd::{
-    prepared_solver, static_aeroelastic, WingModes, DYNAMIC_SUBITERATIONS,
+    prepared_solver, static_aeroelastic_observed, steady_flow_observed, StaticProgress, SteadyKey,
+    WingModes, DYNAMIC_SUBITERATIONS,
 };
 use flutter_engine::aeroelastic::RunContext;
 use flutter_engine::plan::run_spec;
@@ -49,21 +52,30 @@ pub fn static_command(a: &StaticArgs) -> Result<()> {
         .context("planning the run")?;
     let ctx = RunContext::default();
     let t0 = Instant::now();
+    let mut progress = Progress::new(json_out);
+    // The steady flow exactly as the run's cache would compute it, watched; then the
+    // run's solver restarted from it.
+    let flow = steady_flow_observed(&case, &spec, ctx.threads, &mut |p: &SteadyProgress| {
+        progress.steady("static rigid flow", p)
+    })
+    .map_err(anyhow::Error::new)?;
+    let steady = flow.report.clone();
+    ctx.steady.insert(SteadyKey::new(&case, spec.mach), flow);
     let mut solver =
         prepared_solver(&case, &spec, &ctx, DYNAMIC_SUBITERATIONS).map_err(anyhow::Error::new)?;
-    let steady = ctx
-        .steady
-        .get_or_compute(
-            flutter_engine::aeroelastic::tsd::SteadyKey::new(&case, mach),
-            &case,
-            &mut solver,
-        )
-        .map_err(anyhow::Error::new)?;
     let rigid = solver.loads();
     let t_steady = t0.elapsed().as_secs_f64();
     let modes = WingModes::sample(&solver, &model);
-    let st = static_aeroelastic(&mut solver, &model, &modes, q_pa, spec.velocity_m_s)
-        .map_err(anyhow::Error::new)?;
+    let st = static_aeroelastic_observed(
+        &mut solver,
+        &model,
+        &modes,
+        q_pa,
+        spec.velocity_m_s,
+        &mut |p: &StaticProgress| progress.static_iteration(p),
+    )
+    .map_err(anyhow::Error::new)?;
+    progress.clear();
     let flex = solver.loads();
     let t_total = t0.elapsed().as_secs_f64();
     let pf = &case.planform;
@@ -83,7 +95,7 @@ pub fn static_command(a: &StaticArgs) -> Result<()> {
         let v = json!({
             "case": case.name, "mach": mach, "q_pa": q_pa, "alpha_deg": case.flow.alpha_deg,
             "velocity_m_s": spec.velocity_m_s,
-            "steady": {"steps": steady.report.steps, "converged": steady.report.converged, "cl": rigid.cl, "cm": rigid.cm},
+            "steady": {"steps": steady.steps, "converged": steady.converged, "cl": rigid.cl, "cm": rigid.cm},
             "static_aeroelastic": {
                 "q": st.q, "iterations": st.iterations, "converged": st.converged,
                 "change_history": st.change_history, "q_history": st.q_history,
@@ -101,7 +113,7 @@ pub fn static_command(a: &StaticArgs) -> Result<()> {
     );
     println!(
         "static rigid: {} steps (converged {}), C_L = {:.5}, C_M = {:.5}",
-        steady.report.steps, steady.report.converged, rigid.cl, rigid.cm
+        steady.steps, steady.converged, rigid.cl, rigid.cm
     );
     println!(
         "static aeroelastic (Eq. 32): {} iterations, converged {}",

@@ -14,11 +14,12 @@
 //! CSV both nondimensional (c_r / U) and in seconds.
 
 use crate::args::GridArg;
+use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
 use flutter_analysis::report::field::FieldPlot;
 use flutter_analysis::report::svg::{Figure, Plot, Series};
 use flutter_engine::aero::tsd::{
-    ForcedMotion, ForcedSpec, GridSpec, Harmonic, Loads, Solver, TsdConfig,
+    ForcedMotion, ForcedSpec, GridSpec, Harmonic, Loads, Solver, SteadyProgress, TsdConfig,
 };
 use flutter_engine::structure::modal_model;
 use flutter_proto::Case;
@@ -304,13 +305,16 @@ pub fn steady(a: &SteadyArgs) -> Result<()> {
         if a.flow.two_d { " (2-D)" } else { "" },
         case.tsd.steady_max_steps
     );
+    let mut progress = Progress::new(a.flow.json);
     let rep = solver
-        .steady_with_reference(
+        .steady_observed(
             case.tsd.steady_max_steps,
             case.tsd.steady_tolerance,
             reference,
+            &mut |p: &SteadyProgress| progress.steady("steady flow", p),
         )
         .with_context(|| format!("steady solution at Mach {}", a.flow.mach))?;
+    progress.clear();
     let peak = rep.residuals.iter().cloned().fold(reference, f64::max);
     if !rep.converged {
         eprintln!(

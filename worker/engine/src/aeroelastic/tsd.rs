@@ -13,7 +13,9 @@
 //! F_{n+1} = Q Phi^T A dCp (Eq. 25) correct the structure.
 
 use super::{Emitter, RunContext, RunEnd, RunError, Sink, SurfaceSnapshot};
-use crate::aero::tsd::{GridSpec, Loads, Solver, SteadyReport, SurfaceMotion, TsdConfig, TsdError};
+use crate::aero::tsd::{
+    GridSpec, Loads, Solver, SteadyObserver, SteadyReport, SurfaceMotion, TsdConfig, TsdError,
+};
 use crate::structure::integrate::{StateTransition, StateTransitionState};
 use crate::structure::ModalModel;
 use flutter_proto::{Case, RunSpec};
@@ -75,7 +77,7 @@ impl SteadyCache {
         if let Some(f) = self.inner.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return Ok(f);
         }
-        let flow = Arc::new(solve_steady(case, solver)?);
+        let flow = Arc::new(solve_steady(case, solver, &mut ())?);
         if let Ok(mut m) = self.inner.lock() {
             return Ok(m.entry(key).or_insert(flow).clone());
         }
@@ -98,8 +100,17 @@ impl SteadyCache {
 
 /// The steady solve of a freshly built `solver` (the one path every steady flow takes,
 /// so a flow computed by [`steady_flow`] equals the one a run computes, bit for bit).
-fn solve_steady(case: &Case, solver: &mut Solver) -> Result<SteadyFlow, TsdError> {
-    let report = solver.steady(case.tsd.steady_max_steps, case.tsd.steady_tolerance)?;
+fn solve_steady(
+    case: &Case,
+    solver: &mut Solver,
+    observer: &mut dyn SteadyObserver,
+) -> Result<SteadyFlow, TsdError> {
+    let report = solver.steady_observed(
+        case.tsd.steady_max_steps,
+        case.tsd.steady_tolerance,
+        0.0,
+        observer,
+    )?;
     Ok(SteadyFlow {
         state: solver.save_state(),
         report,
@@ -110,10 +121,20 @@ fn solve_steady(case: &Case, solver: &mut Solver) -> Result<SteadyFlow, TsdError
 /// The steady (static rigid) flow of `case` at the Mach number and time step of
 /// `spec`, computed exactly as a run of `spec` computes it when its cache lacks it.
 pub fn steady_flow(case: &Case, spec: &RunSpec, threads: usize) -> Result<SteadyFlow, RunError> {
+    steady_flow_observed(case, spec, threads, &mut ())
+}
+
+/// As [`steady_flow`], telling `observer` of every step of the solution.
+pub fn steady_flow_observed(
+    case: &Case,
+    spec: &RunSpec,
+    threads: usize,
+    observer: &mut dyn SteadyObserver,
+) -> Result<SteadyFlow, RunError> {
     let mut cfg = solver_config(case, spec, threads)?;
     cfg.subiterations = 1;
     let mut solver = Solver::new(cfg).map_err(|e| RunError::Aero(e.to_string()))?;
-    solve_steady(case, &mut solver).map_err(|e| steady_err(e, "the steady (rigid) flow"))
+    solve_steady(case, &mut solver, observer).map_err(|e| steady_err(e, "the steady (rigid) flow"))
 }
 
 /// Checks that `flow` (e.g. received over the network or read from disk) restarts a
@@ -279,6 +300,37 @@ impl WingModes {
     }
 }
 
+/// Where the static aeroelastic iteration stands after one outer iteration, for a
+/// caller that shows progress ([`StaticObserver`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticProgress {
+    /// Outer iterations done, this one included (1, 2, ...).
+    pub iteration: usize,
+    /// The most outer iterations.
+    pub max_iterations: usize,
+    /// Largest change of a generalised coordinate in this iteration (units of q).
+    pub change: f64,
+    /// The change below which it has converged (the relative tolerance times the
+    /// largest |q|), units of q.
+    pub target: f64,
+}
+
+/// Told after every outer iteration of [`static_aeroelastic_observed`]; it only
+/// watches. `()` watches nothing.
+pub trait StaticObserver {
+    fn iteration(&mut self, progress: &StaticProgress);
+}
+
+impl StaticObserver for () {
+    fn iteration(&mut self, _: &StaticProgress) {}
+}
+
+impl<F: FnMut(&StaticProgress)> StaticObserver for F {
+    fn iteration(&mut self, progress: &StaticProgress) {
+        self(progress)
+    }
+}
+
 /// The static aeroelastic state at dynamic pressure `q_pa` (Eq. 32), by fixed-point
 /// iteration K q = Q F(q) on the flowfield held in `solver`. Returns q and the
 /// iterations used; the solver is left in the converged static state.
@@ -288,6 +340,18 @@ pub fn static_aeroelastic(
     modes: &WingModes,
     q_pa: f64,
     velocity_m_s: f64,
+) -> Result<StaticState, RunError> {
+    static_aeroelastic_observed(solver, model, modes, q_pa, velocity_m_s, &mut ())
+}
+
+/// As [`static_aeroelastic`], telling `observer` of every outer iteration.
+pub fn static_aeroelastic_observed(
+    solver: &mut Solver,
+    model: &ModalModel,
+    modes: &WingModes,
+    q_pa: f64,
+    velocity_m_s: f64,
+    observer: &mut dyn StaticObserver,
 ) -> Result<StaticState, RunError> {
     let nm = model.mode_count();
     let mut q = vec![0.0; nm];
@@ -333,7 +397,14 @@ pub fn static_aeroelastic(
         }
         history.push(change);
         q_history.push(q.clone());
-        if change <= STATIC_TOL * size.max(1e-6) {
+        let target = STATIC_TOL * size.max(1e-6);
+        observer.iteration(&StaticProgress {
+            iteration: it + 1,
+            max_iterations: STATIC_MAX_ITER,
+            change,
+            target,
+        });
+        if change <= target {
             return Ok(StaticState {
                 q,
                 iterations: it + 1,
@@ -898,6 +969,65 @@ steady_tolerance = 1e-3
         let st0 =
             static_aeroelastic(&mut s0, &model, &modes, spec.q_pa, spec.velocity_m_s).unwrap();
         assert!(st0.q.iter().all(|q| q.abs() < 1e-12), "{:?}", st0.q);
+    }
+
+    /// The observers of `flutter static`'s two phases see every step of the steady
+    /// flow and every outer iteration of Eq. 32, in order, with the values the results
+    /// return (the last steady residual is the report's last, each iteration's change
+    /// the history's), and only watch: the observed steady flow is the run's own to
+    /// the last bit, and the observed static state equals the unobserved one.
+    #[test]
+    fn observers_of_the_steady_flow_and_the_static_iteration() {
+        let c = case(2.0);
+        let model = crate::structure::modal_model(&c).unwrap();
+        let spec = run_spec(&c, &model, 0.5, 3000.0, AeroModel::Tsd).unwrap();
+        let mut steps = Vec::new();
+        let mut last = f64::NAN;
+        let flow =
+            steady_flow_observed(&c, &spec, 1, &mut |p: &crate::aero::tsd::SteadyProgress| {
+                steps.push(p.steps);
+                last = p.residual;
+            })
+            .unwrap();
+        assert_eq!(flow, steady_flow(&c, &spec, 1).unwrap());
+        assert_eq!(steps, (1..=flow.report.steps).collect::<Vec<_>>());
+        assert_eq!(
+            last.to_bits(),
+            flow.report.residuals.last().unwrap().to_bits()
+        );
+
+        let ctx = RunContext::default();
+        ctx.steady.insert(SteadyKey::new(&c, spec.mach), flow);
+        let mut solver = prepared_solver(&c, &spec, &ctx, 1).unwrap();
+        let modes = WingModes::sample(&solver, &model);
+        let mut seen: Vec<StaticProgress> = Vec::new();
+        let st = static_aeroelastic_observed(
+            &mut solver,
+            &model,
+            &modes,
+            spec.q_pa,
+            spec.velocity_m_s,
+            &mut |p: &StaticProgress| seen.push(*p),
+        )
+        .unwrap();
+        let mut plain_solver = prepared_solver(&c, &spec, &ctx, 1).unwrap();
+        let plain = static_aeroelastic(
+            &mut plain_solver,
+            &model,
+            &modes,
+            spec.q_pa,
+            spec.velocity_m_s,
+        )
+        .unwrap();
+        assert_eq!(st, plain, "an observer changed the static state");
+        assert!(st.converged);
+        let iterations: Vec<usize> = seen.iter().map(|p| p.iteration).collect();
+        assert_eq!(iterations, (1..=st.iterations).collect::<Vec<_>>());
+        let changes: Vec<f64> = seen.iter().map(|p| p.change).collect();
+        assert_eq!(changes, st.change_history);
+        let end = seen.last().unwrap();
+        assert!(end.change <= end.target && end.max_iterations == STATIC_MAX_ITER);
+        assert!(seen[..seen.len() - 1].iter().all(|p| p.change > p.target));
     }
 
     /// The steady flow computed by [`steady_flow`] is the one a run computes for its

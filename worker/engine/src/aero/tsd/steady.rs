@@ -37,6 +37,77 @@ pub struct SteadyReport {
     pub steps: usize,
 }
 
+/// Where a steady solution stands after one of its steps, for a caller that shows
+/// progress ([`SteadyObserver`]). Residuals are RMS of phi_t in c_r / U units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyProgress {
+    /// Steps taken so far, this one included (1, 2, ...: one more at every call).
+    pub steps: usize,
+    /// The most steps the solution may take.
+    pub max_steps: usize,
+    /// This step's residual (a pseudo step's with its own time step): the entry
+    /// `steps - 1` of [`SteadyReport::residuals`].
+    pub residual: f64,
+    /// The residual of the latest step tested against the tolerance (a step at the
+    /// configured time step), or `residual` before the first such step.
+    pub tested_residual: f64,
+    /// The reference of the tolerance so far: the largest residual of the steps at the
+    /// configured time step (or the restart's reference, if larger).
+    pub peak: f64,
+    /// The tolerance, relative to `peak`: converged once `tested_residual <=
+    /// tolerance * peak`.
+    pub tolerance: f64,
+}
+
+/// Told after every step of a steady solution ([`Solver::steady_observed`]); it
+/// only watches (the solution is the same with any observer). `()` watches nothing.
+pub trait SteadyObserver {
+    fn step(&mut self, progress: &SteadyProgress);
+}
+
+impl SteadyObserver for () {
+    fn step(&mut self, _: &SteadyProgress) {}
+}
+
+impl<F: FnMut(&SteadyProgress)> SteadyObserver for F {
+    fn step(&mut self, progress: &SteadyProgress) {
+        self(progress)
+    }
+}
+
+/// The residual history of a steady solution as it grows, telling the observer of
+/// every step.
+struct Trace<'a> {
+    residuals: Vec<f64>,
+    max_steps: usize,
+    tolerance: f64,
+    tested: Option<f64>,
+    observer: &'a mut dyn SteadyObserver,
+}
+
+impl Trace<'_> {
+    fn len(&self) -> usize {
+        self.residuals.len()
+    }
+
+    /// Records one step's residual; `tested`: a step at the configured time step,
+    /// whose residual is the one tested against `tolerance * peak`.
+    fn push(&mut self, residual: f64, tested: bool, peak: f64) {
+        self.residuals.push(residual);
+        if tested {
+            self.tested = Some(residual);
+        }
+        self.observer.step(&SteadyProgress {
+            steps: self.residuals.len(),
+            max_steps: self.max_steps,
+            residual,
+            tested_residual: self.tested.unwrap_or(residual),
+            peak,
+            tolerance: self.tolerance,
+        });
+    }
+}
+
 impl Solver {
     /// Marches with the surface held fixed to a steady solution, at most `max_steps`
     /// steps: converged when the RMS of phi_t of a step at the configured time step
@@ -83,6 +154,19 @@ impl Solver {
         tol: f64,
         reference: f64,
     ) -> Result<SteadyReport, TsdError> {
+        self.steady_observed(max_steps, tol, reference, &mut ())
+    }
+
+    /// As [`Solver::steady_with_reference`], telling `observer` of every step (its
+    /// step counts rise by one at each call; the last call's residual is the last of
+    /// the returned history).
+    pub fn steady_observed(
+        &mut self,
+        max_steps: usize,
+        tol: f64,
+        reference: f64,
+        observer: &mut dyn SteadyObserver,
+    ) -> Result<SteadyReport, TsdError> {
         if !(reference.is_finite() && reference >= 0.0) {
             return Err(TsdError::Config {
                 field: "reference",
@@ -98,31 +182,41 @@ impl Solver {
             });
         }
         let base = self.cfg.dt;
-        let out = self.steady_march(max_steps, tol, reference);
+        let mut trace = Trace {
+            residuals: Vec::with_capacity(max_steps),
+            max_steps,
+            tolerance: tol,
+            tested: None,
+            observer,
+        };
+        let out = self.steady_march(tol, reference, &mut trace);
         self.set_march_dt(base);
         out
     }
 
     fn steady_march(
         &mut self,
-        max_steps: usize,
         tol: f64,
         reference: f64,
+        residuals: &mut Trace<'_>,
     ) -> Result<SteadyReport, TsdError> {
         let base = self.cfg.dt;
-        let mut residuals = Vec::with_capacity(max_steps);
+        let max_steps = residuals.max_steps;
         let mut peak: f64 = reference;
-        let report = |residuals: Vec<f64>, converged: bool| SteadyReport {
-            steps: residuals.len(),
-            residuals,
-            converged,
+        let report = |residuals: &mut Trace<'_>, converged: bool| {
+            let residuals = std::mem::take(&mut residuals.residuals);
+            SteadyReport {
+                steps: residuals.len(),
+                residuals,
+                converged,
+            }
         };
         // The impulsive start at the configured step: its residuals are the
         // reference of the tolerance, as in a plain time-accurate march.
         while residuals.len() < max_steps.min(START_STEPS) {
             let info = self.step()?;
-            residuals.push(info.residual);
             peak = peak.max(info.residual);
+            residuals.push(info.residual, true, peak);
             if info.residual == 0.0 || info.residual <= tol * peak {
                 return Ok(report(residuals, true));
             }
@@ -134,7 +228,7 @@ impl Solver {
         let mut checkpoint = self.phi.clone();
         let mut last_check = peak;
         while top > 1 && residuals.len() < max_steps {
-            let cycle = self.pseudo_cycle(&PSEUDO_SEQUENCE[..top], base, max_steps, &mut residuals);
+            let cycle = self.pseudo_cycle(&PSEUDO_SEQUENCE[..top], base, peak, residuals);
             let checked = cycle.and_then(|()| {
                 self.set_march_dt(base);
                 self.steady_past();
@@ -142,7 +236,7 @@ impl Solver {
             });
             match checked {
                 Ok(info) if info.residual <= last_check => {
-                    residuals.push(info.residual);
+                    residuals.push(info.residual, true, peak);
                     if info.residual == 0.0 || info.residual <= tol * peak {
                         return Ok(report(residuals, true));
                     }
@@ -160,7 +254,7 @@ impl Solver {
                 // last checked field without the largest step.
                 other => {
                     if let Ok(info) = other {
-                        residuals.push(info.residual);
+                        residuals.push(info.residual, true, peak);
                     }
                     top -= 1;
                     self.set_march_dt(base);
@@ -185,8 +279,8 @@ impl Solver {
                 }
                 Err(e) => return Err(e),
             };
-            residuals.push(info.residual);
             peak = peak.max(info.residual);
+            residuals.push(info.residual, true, peak);
             if info.residual == 0.0 || info.residual <= tol * peak {
                 return Ok(report(residuals, true));
             }
@@ -196,23 +290,23 @@ impl Solver {
 
     /// One cycle of the pseudo-time sequence `factors` (multiples of the configured
     /// step `base`, each for `PSEUDO_REPEATS` steps), leaving room for the check step
-    /// within `max_steps`. The residuals of the pseudo steps (phi_t with the pseudo
-    /// time step) go into `residuals`.
+    /// within the most steps. The residuals of the pseudo steps (phi_t with the pseudo
+    /// time step) go into `residuals`; `peak` is the tolerance's reference.
     fn pseudo_cycle(
         &mut self,
         factors: &[f64],
         base: f64,
-        max_steps: usize,
-        residuals: &mut Vec<f64>,
+        peak: f64,
+        residuals: &mut Trace<'_>,
     ) -> Result<(), TsdError> {
         for &f in factors {
             for _ in 0..PSEUDO_REPEATS {
-                if residuals.len() + 1 >= max_steps {
+                if residuals.len() + 1 >= residuals.max_steps {
                     return Ok(());
                 }
                 self.set_march_dt(base * f);
                 let info = self.step()?;
-                residuals.push(info.residual);
+                residuals.push(info.residual, false, peak);
             }
         }
         Ok(())

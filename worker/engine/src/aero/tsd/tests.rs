@@ -973,3 +973,53 @@ fn shock_finder_ignores_the_leading_edge_peak_near_the_tip() {
     let mid = shocks[near(0.5)].expect("a shock at mid-semispan");
     assert!((0.45..0.75).contains(&mid), "{mid}");
 }
+
+/// The observer of a steady solution sees every step once, in order (step counts 1, 2,
+/// ... up to the steps taken), each step's residual as the returned history has it (so
+/// the last one it sees is the returned final residual, exactly), and only watches:
+/// the solution with an observer equals the one without, to the last bit. Checked on
+/// a converged solution (impulsive start, pseudo-time cycles, check steps) and on one
+/// cut off by its step limit in the middle of a cycle (tolerance 1e-12, 23 steps).
+#[test]
+fn steady_observer_sees_every_step_and_the_final_residual() {
+    for (steps, tol) in [(3000, 1e-5), (23, 1e-12)] {
+        let cfg = || {
+            let mut c = cfg2d(0.5, flat(), 1.0);
+            c.dt = 0.2;
+            c
+        };
+        let mut seen: Vec<SteadyProgress> = Vec::new();
+        let mut s = Solver::new(cfg()).unwrap();
+        let rep = s
+            .steady_observed(steps, tol, 0.0, &mut |p: &SteadyProgress| seen.push(*p))
+            .unwrap();
+        let (plain_solver, plain) = steady_2d(0.5, flat(), 1.0, 0.2, steps, tol);
+        assert_eq!(rep, plain, "an observer changed the solution");
+        assert_eq!(s.phi(), plain_solver.phi());
+        assert_eq!(seen.len(), rep.steps);
+        for (n, p) in seen.iter().enumerate() {
+            assert_eq!(p.steps, n + 1, "step counts must rise by one");
+            assert_eq!(p.max_steps, steps);
+            assert_eq!(p.tolerance, tol);
+            assert_eq!(p.residual.to_bits(), rep.residuals[n].to_bits());
+            assert!(p.peak > 0.0 && p.tested_residual > 0.0);
+        }
+        let last = seen.last().unwrap();
+        assert_eq!(
+            last.residual.to_bits(),
+            rep.residuals.last().unwrap().to_bits()
+        );
+        // The peak only grows; a converged solution's last tested residual is within
+        // the tolerance, and it is the final step's.
+        assert!(seen.windows(2).all(|w| w[1].peak >= w[0].peak));
+        if rep.converged {
+            assert_eq!(last.tested_residual, last.residual);
+            assert!(last.tested_residual <= tol * last.peak);
+        }
+        eprintln!(
+            "steady observer: {} steps (limit {steps}), converged {}, final residual {:.3e} of peak {:.3e}",
+            rep.steps, rep.converged, last.residual, last.peak
+        );
+    }
+    // The 3000-step solution converged, the 23-step one did not.
+}
