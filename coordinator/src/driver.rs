@@ -640,11 +640,13 @@ mod tests {
             aero: AeroModel::Tsd,
             machs: machs.clone(),
             hints_q_pa: crate::linear::search_hints(
-                &case,
-                &model,
-                &machs,
+                &crate::linear::LinearSolutions::solve(
+                    &case,
+                    &model,
+                    &machs,
+                    crate::linear::hint_methods(AeroModel::Tsd),
+                ),
                 AeroModel::Tsd,
-                &crate::linear::pk_hints(&case, &model, &machs),
             ),
             full_records: false,
         };

@@ -139,6 +139,77 @@ fn linear_pk_at(
     })
 }
 
+/// The linear p-k solutions of a sweep's Mach numbers (exact C(k) for strip theory,
+/// the case's velocity rule), each method at each Mach number solved once: the search's
+/// hints ([`search_hints`]), the boundary's linear curve ([`LinearSolutions::curve`])
+/// and the F06 summary's scans ([`LinearSolutions::result`]) all read them.
+#[derive(Debug, Clone, Default)]
+pub struct LinearSolutions {
+    /// Per method solved: per Mach number the p-k result, `None` where the solution
+    /// failed (logged).
+    solved: Vec<(LinearAero, Vec<Option<PkFlutterResult>>)>,
+}
+
+impl LinearSolutions {
+    /// Solves every method of `methods` at every Mach number of `machs`, all of them
+    /// independent, on the machine's cores.
+    pub fn solve(
+        case: &Case,
+        model: &ModalModel,
+        machs: &[f64],
+        methods: &[LinearAero],
+    ) -> LinearSolutions {
+        let mut methods = methods.to_vec();
+        methods.dedup();
+        let jobs: Vec<(LinearAero, f64)> = methods
+            .iter()
+            .flat_map(|&a| machs.iter().map(move |&m| (a, m)))
+            .collect();
+        let one = |&(aero, m): &(LinearAero, f64)| match linear_pk(case, model, m, aero, false) {
+            Ok((r, _, _)) => Some(r),
+            Err(e) => {
+                tracing::warn!("linear p-k ({}) at Mach {m}: {e:#}", aero.name());
+                None
+            }
+        };
+        let mut all = crate::par::map_on_cores(&jobs, 8, one)
+            .unwrap_or_else(|_| {
+                tracing::warn!("linear p-k: a thread panicked; no linear solutions");
+                vec![None; jobs.len()]
+            })
+            .into_iter();
+        let solved = methods
+            .iter()
+            .map(|&a| (a, all.by_ref().take(machs.len()).collect()))
+            .collect();
+        LinearSolutions { solved }
+    }
+
+    /// The result of `aero` at the `mach_index`-th Mach number, if solved.
+    pub fn result(&self, aero: LinearAero, mach_index: usize) -> Option<&PkFlutterResult> {
+        self.solved
+            .iter()
+            .find(|(a, _)| *a == aero)?
+            .1
+            .get(mach_index)?
+            .as_ref()
+    }
+
+    /// The flutter Q of `aero` per Mach number, Pa: `None` where there is none in the
+    /// case's range, the solution failed, or `aero` was not solved.
+    pub fn curve(&self, aero: LinearAero) -> Vec<Option<f64>> {
+        let Some((_, rs)) = self.solved.iter().find(|(a, _)| *a == aero) else {
+            return Vec::new();
+        };
+        rs.iter()
+            .map(|r| match r.as_ref()?.outcome {
+                PkFlutterOutcome::Flutter(fp) => Some(fp.q_flutter_pa),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
 /// Linear p-k flutter Q per Mach number by `aero`, `None` where there is none in range
 /// or the solution failed (logged).
 pub fn linear_curve(
@@ -147,35 +218,7 @@ pub fn linear_curve(
     machs: &[f64],
     aero: LinearAero,
 ) -> Vec<Option<f64>> {
-    let one = |m: f64| match linear_pk(case, model, m, aero, false) {
-        Ok((r, _, _)) => match r.outcome {
-            PkFlutterOutcome::Flutter(fp) => Some(fp.q_flutter_pa),
-            _ => None,
-        },
-        Err(e) => {
-            tracing::warn!("linear p-k ({}) at Mach {m}: {e:#}", aero.name());
-            None
-        }
-    };
-    // The Mach numbers are independent: solve them on the machine's cores (the sweep
-    // waits for all of them before its first run).
-    crate::par::map_on_cores(machs, 8, |&m| one(m)).unwrap_or_else(|_| {
-        tracing::warn!(
-            "linear p-k ({}): a thread panicked; no linear curve",
-            aero.name()
-        );
-        vec![None; machs.len()]
-    })
-}
-
-/// The p-k scan of `aero` at one Mach number for the F06 summary.
-pub fn pk_scan(
-    case: &Case,
-    model: &ModalModel,
-    mach: f64,
-    aero: LinearAero,
-) -> Result<flutter_engine::aero::strip::pk::PkSweep> {
-    Ok(linear_pk(case, model, mach, aero, false)?.0.scan)
+    LinearSolutions::solve(case, model, machs, &[aero]).curve(aero)
 }
 
 /// p-k options with the exact C(k) or Jones' approximation.
@@ -220,33 +263,39 @@ pub fn pk_hints(case: &Case, model: &ModalModel, machs: &[f64]) -> Vec<Option<f6
     linear_curve(case, model, machs, LinearAero::Strip)
 }
 
+/// The linear methods [`search_hints`] reads for runs of `aero`.
+pub fn hint_methods(aero: flutter_proto::AeroModel) -> &'static [LinearAero] {
+    match aero {
+        flutter_proto::AeroModel::Strip => &[LinearAero::Strip],
+        flutter_proto::AeroModel::Tsd => &[LinearAero::Strip, LinearAero::Dlm],
+    }
+}
+
 /// The default start of each Mach number's search (`SweepSetup::hints_q_pa`) for runs
-/// of `aero`, given the strip p-k curve `strip` at `machs` (from [`pk_hints`]):
+/// of `aero`, from `linear` (solved with at least [`hint_methods`] of `aero`):
 ///
 /// * strip runs: the strip p-k flutter Q, the frequency-domain answer of the same linear
 ///   system (the time-domain sweep agrees with it to 0.001 %);
-/// * TSD runs: the doublet-lattice p-k flutter Q ([`linear_curve`] with
-///   [`LinearAero::Dlm`]), the finite wing's linear answer: on the seed wing it lies
+/// * TSD runs: the doublet-lattice p-k flutter Q, the finite wing's linear answer: on
+///   the seed wing it lies
 ///   4.2-5.4 % below the TSD flutter Q from M 0.5 to the bottom of the bucket (strip
 ///   p-k: a factor of 1.7-2.2 below), and on the swept AGARD wing, where strip p-k finds
 ///   no flutter point, 0.97-1.02 of the coarse-mesh TSD flutter Q (its flutter speed
 ///   index within 0.6-5.5 % of the experiment; docs/validation.md sections 5 and 8,
 ///   bench/search.md). Where the doublet lattice finds no flutter point in the case's
 ///   range (or fails, logged), the strip p-k one, if any.
-pub fn search_hints(
-    case: &Case,
-    model: &ModalModel,
-    machs: &[f64],
-    aero: flutter_proto::AeroModel,
-    strip: &[Option<f64>],
-) -> Vec<Option<f64>> {
+pub fn search_hints(linear: &LinearSolutions, aero: flutter_proto::AeroModel) -> Vec<Option<f64>> {
+    let strip = linear.curve(LinearAero::Strip);
     match aero {
-        flutter_proto::AeroModel::Strip => strip.to_vec(),
-        flutter_proto::AeroModel::Tsd => linear_curve(case, model, machs, LinearAero::Dlm)
-            .into_iter()
-            .zip(strip)
-            .map(|(dlm, s)| dlm.or(*s))
-            .collect(),
+        flutter_proto::AeroModel::Strip => strip,
+        flutter_proto::AeroModel::Tsd => {
+            let dlm = linear.curve(LinearAero::Dlm);
+            strip
+                .iter()
+                .enumerate()
+                .map(|(i, s)| dlm.get(i).copied().flatten().or(*s))
+                .collect()
+        }
     }
 }
 

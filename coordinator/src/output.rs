@@ -7,7 +7,9 @@ use flutter_analysis::evaluate::RunFit;
 use flutter_analysis::search::{Evaluation, SearchStatus};
 use flutter_proto::{Case, RunOutcome, RunRecord};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
 
 /// The damping sign convention, stated in every output.
 pub const DAMPING_CONVENTION: &str = "damping_ratio is the fraction of critical damping of an aeroelastic mode: positive is stable (decaying), negative is unstable (growing); NASTRAN's g is -2 damping_ratio";
@@ -394,14 +396,82 @@ pub fn time_history_csv(rec: &RunRecord) -> String {
         s.push_str(&format!(",force{}_n", m + 1));
     }
     s.push_str(",lift_n,moment_n_m\n");
+    // Formatted in place (no string per value): this text is the largest output of a
+    // strip sweep (6459 rows of 20 numbers per run).
+    s.reserve(rec.len() * (4 + 3 * n) * 24);
     for i in 0..rec.len() {
-        s.push_str(&format!("{},{}", rec.step[i], rec.t_s[i]));
+        let _ = write!(s, "{},{}", rec.step[i], rec.t_s[i]);
         for v in rec.q[i].iter().chain(&rec.qdot[i]).chain(&rec.force[i]) {
-            s.push_str(&format!(",{v}"));
+            let _ = write!(s, ",{v}");
         }
-        s.push_str(&format!(",{},{}\n", rec.lift_n[i], rec.moment_n_m[i]));
+        let _ = writeln!(s, ",{},{}", rec.lift_n[i], rec.moment_n_m[i]);
     }
     s
+}
+
+/// Writes the time-history CSV of each finished run ([`time_history_csv`], under
+/// [`time_history_name`]) on a thread of its own, so that a sweep's largest output is
+/// written while the sweep goes on instead of after it.
+#[derive(Debug)]
+pub struct HistoryWriter {
+    tx: Option<mpsc::Sender<(f64, RunRecord)>>,
+    thread: Option<std::thread::JoinHandle<Result<()>>>,
+}
+
+impl HistoryWriter {
+    /// A writer into `dir` (the sweep's output directory).
+    pub fn start(dir: PathBuf) -> Result<HistoryWriter> {
+        let (tx, rx) = mpsc::channel::<(f64, RunRecord)>();
+        let thread = std::thread::Builder::new()
+            .name("flutter-histories".into())
+            .spawn(move || {
+                // Every record is written; the first failure is the answer.
+                let mut first = Ok(());
+                for (mach, rec) in rx {
+                    let r = write_file(
+                        &dir,
+                        &time_history_name(mach, &rec),
+                        &time_history_csv(&rec),
+                    );
+                    if first.is_ok() {
+                        first = r;
+                    }
+                }
+                first
+            })
+            .context("starting the time-history writer")?;
+        Ok(HistoryWriter {
+            tx: Some(tx),
+            thread: Some(thread),
+        })
+    }
+
+    /// Queues the CSV of `rec`, a run at Mach `mach`.
+    pub fn write(&self, mach: f64, rec: &RunRecord) {
+        if let Some(tx) = &self.tx {
+            // A writer that stopped has its error waiting in `finish`.
+            let _ = tx.send((mach, rec.clone()));
+        }
+    }
+
+    /// Waits until every queued CSV is written; the first error, if any.
+    pub fn finish(mut self) -> Result<()> {
+        self.tx = None;
+        match self.thread.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => anyhow::bail!("the time-history writer panicked"),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for HistoryWriter {
+    fn drop(&mut self) {
+        self.tx = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 /// One flight column of boundary.csv.

@@ -24,7 +24,25 @@ pub fn write_sweep_plots(
     b: &Boundary,
     outcomes: &[MachOutcome],
 ) -> Result<()> {
-    for (o, e) in outcomes.iter().zip(&b.boundary) {
+    // The Mach numbers' plots are independent (the time histories take the longest:
+    // every sample of the bracketing runs): drawn on the machine's cores.
+    let pairs: Vec<_> = outcomes.iter().zip(&b.boundary).collect();
+    crate::par::map_on_cores(&pairs, 4, |&(o, e)| mach_plots(out, case, o, e))
+        .map_err(|_| anyhow::anyhow!("a plot thread panicked"))?
+        .into_iter()
+        .collect::<Result<()>>()?;
+    write_file(out, "plots/boundary.svg", &boundary_plot(case, b))?;
+    Ok(())
+}
+
+/// The damping plot and the bracketing runs' time histories of one Mach number.
+fn mach_plots(
+    out: &Path,
+    case: &Case,
+    o: &MachOutcome,
+    e: &crate::output::BoundaryEntry,
+) -> Result<()> {
+    {
         write_file(
             out,
             &format!("plots/damping-mach-{:.4}.svg", o.mach),
@@ -52,7 +70,6 @@ pub fn write_sweep_plots(
             )?;
         }
     }
-    write_file(out, "plots/boundary.svg", &boundary_plot(case, b))?;
     Ok(())
 }
 

@@ -5,7 +5,7 @@
 use crate::identify::{critical_pole, identify, Identification, PencilOptions};
 use crate::identify::{log_decrement, LogDecOptions, LogDecrement};
 use crate::search::Evaluation;
-use flutter_proto::{RunOutcome, RunRecord};
+use flutter_proto::{AeroModel, RunOutcome, RunRecord};
 use serde::{Deserialize, Serialize};
 
 /// The fit of one run.
@@ -43,6 +43,20 @@ impl RunFit {
 /// Pencil settings for flutter runs.
 pub fn pencil_options() -> PencilOptions {
     PencilOptions::default()
+}
+
+/// Pencil settings for the record of a run of `aero`: [`pencil_options`], except that a
+/// strip-theory record skips the split-record test. A strip run is a linear system
+/// advanced by its exact transition matrix, so its damping cannot depend on amplitude
+/// (the test can only say "no"), and the test, two more fits with refits on the halves
+/// of the record, cost as much as the rest of the fit (Goland, M 0.5, Q 8657 Pa: 253 ms
+/// with it, 132 ms without, on a loaded 2-core EPYC). The fit itself is unchanged: the
+/// same poles, damping and spreads, bit for bit (test below).
+pub fn pencil_options_for(aero: AeroModel) -> PencilOptions {
+    PencilOptions {
+        split: aero != AeroModel::Strip,
+        ..pencil_options()
+    }
 }
 
 /// Uniform sample interval of a record, s, if the samples are uniform.
@@ -123,7 +137,7 @@ pub fn evaluate_run(rec: &RunRecord) -> RunFit {
         .map(|m| rec.q[..n_uniform].iter().map(|q| q[m]).collect())
         .collect();
     let refs: Vec<&[f64]> = channels.iter().map(Vec::as_slice).collect();
-    let id = match identify(dt, &refs, &pencil_options()) {
+    let id = match identify(dt, &refs, &pencil_options_for(rec.spec.aero)) {
         Ok(id) => id,
         Err(e) => {
             let reason = format!("damping identification failed: {e}");
@@ -179,7 +193,7 @@ pub fn evaluate_run(rec: &RunRecord) -> RunFit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use flutter_proto::{AeroModel, RunSpec};
+    use flutter_proto::RunSpec;
 
     /// A one-mode record of q = e^(-zeta w t) cos(w_d t), sampled every `stride` steps
     /// of 1 ms from step 0, plus the last step `steps` as a run emits it.
@@ -225,6 +239,45 @@ mod tests {
             Evaluation::Damped { damping_ratio, .. } => damping_ratio,
             ref e => panic!("not fitted: {e:?} ({:?})", fit.error),
         }
+    }
+
+    /// A strip record's fit leaves out the split-record test and nothing else: its
+    /// poles (damping, frequency, spreads, shapes) equal those of the fit with the
+    /// test, bit for bit; a TSD record keeps the test. (Two modes, 5 Hz and 23 Hz,
+    /// the second lightly damped, so that the fit also takes its decimation retry.)
+    #[test]
+    fn strip_records_skip_only_the_split_test() {
+        let mut rec = record(3000, 1, 0.02);
+        let w2 = 2.0 * std::f64::consts::PI * 23.0;
+        for (k, q) in rec.q.iter_mut().enumerate() {
+            let t = k as f64 * 1e-3;
+            q.push(0.3 * (-0.001 * w2 * t).exp() * (w2 * t).sin() + 0.5 * q[0]);
+        }
+        for v in rec.qdot.iter_mut().chain(rec.force.iter_mut()) {
+            v.push(0.0);
+        }
+        let fit = evaluate_run(&rec);
+        let id = fit.identification.as_ref().unwrap();
+        assert!(id.split.is_none());
+        let n = rec.len();
+        let ch: Vec<Vec<f64>> = (0..2)
+            .map(|m| rec.q[..n].iter().map(|q| q[m]).collect())
+            .collect();
+        let refs: Vec<&[f64]> = ch.iter().map(Vec::as_slice).collect();
+        let full = identify(1e-3, &refs, &pencil_options()).unwrap();
+        assert!(full.split.is_some());
+        assert_eq!(id.poles, full.poles);
+        assert_eq!(id.aperiodic, full.aperiodic);
+        assert_eq!(
+            (id.order, id.pencil, id.decimation),
+            (full.order, full.pencil, full.decimation)
+        );
+        assert_eq!(id.residual_rel.to_bits(), full.residual_rel.to_bits());
+        rec.spec.aero = AeroModel::Tsd;
+        rec.spec.early_stop = None;
+        let tsd = evaluate_run(&rec);
+        assert_eq!(tsd.identification.unwrap().split, full.split);
+        assert_eq!(tsd.evaluation, fit.evaluation);
     }
 
     #[test]

@@ -10,7 +10,7 @@ use flutter_analysis::search::{Evaluation, SearchStatus};
 use flutter_coordinator::driver::{run_sweep, SweepEvent, SweepSetup};
 use flutter_coordinator::exec::Executor;
 use flutter_coordinator::journal::Journal;
-use flutter_coordinator::linear::LinearAero;
+use flutter_coordinator::linear::{LinearAero, LinearSolutions};
 use flutter_coordinator::local::LocalExecutor;
 use flutter_coordinator::output::{self, DAMPING_CONVENTION};
 use flutter_engine::aeroelastic::{collect_run_observed, RunCollector, RunContext};
@@ -397,9 +397,8 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         }
     }
     let model = load_model(&case)?;
-    let pk_hints = flutter_coordinator::linear::pk_hints(&case, &model, &machs);
-    let hints = match &a.hints_q_pa {
-        None => flutter_coordinator::linear::search_hints(&case, &model, &machs, aero, &pk_hints),
+    let given_hints: Option<Vec<Option<f64>>> = match &a.hints_q_pa {
+        None => None,
         Some(h) => {
             if h.len() != machs.len() {
                 bail!(
@@ -411,9 +410,19 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             if let Some(bad) = h.iter().find(|q| !(q.is_finite() && **q > 0.0)) {
                 bail!("--hint-q {bad}: a flutter Q hint must be positive, Pa");
             }
-            h.iter().map(|q| Some(*q)).collect()
+            Some(h.iter().map(|q| Some(*q)).collect())
         }
     };
+    // The linear p-k solutions this sweep reads (strip p-k: the F06 summary and the
+    // dashboard; the hints' methods unless --hint-q; the --linear curve), each solved
+    // once, while the bus and its workers start.
+    let mut methods = vec![LinearAero::Strip];
+    if given_hints.is_none() {
+        methods.extend(flutter_coordinator::linear::hint_methods(aero));
+    }
+    methods.push(linear);
+    methods.sort_by_key(|m| m.name());
+    methods.dedup();
     let out = a
         .out
         .clone()
@@ -451,11 +460,13 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             lost.len()
         );
     }
-    let setup = SweepSetup {
+    let mut setup = SweepSetup {
         case: case.clone(),
         aero,
         machs: machs.clone(),
-        hints_q_pa: hints.clone(),
+        // Set below, once the linear solutions are there (the sweep's key and id do
+        // not depend on them).
+        hints_q_pa: Vec::new(),
         full_records: a.full_records,
     };
     let key = setup.sweep_key();
@@ -479,25 +490,29 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     }
     let case_arc = Arc::new(case.clone());
     let sweep_id = setup.sweep_id();
-    let (mut executor, dash): (Box<dyn Executor>, _) = if a.local {
-        (
-            Box::new(LocalExecutor::new(
-                case_arc,
-                a.workers,
-                RunContext::default(),
-            )?),
-            None,
-        )
-    } else {
-        crate::wiring::executor(case_arc, a.workers, &a.bus, &sweep_id, &out, http.as_ref())?
-    };
+    let (started, solutions) = std::thread::scope(|sc| {
+        let solving = sc.spawn(|| LinearSolutions::solve(&case, &model, &machs, &methods));
+        let started: Result<(Box<dyn Executor>, _)> = if a.local {
+            LocalExecutor::new(case_arc, a.workers, RunContext::default())
+                .map(|ex| (Box::new(ex) as Box<dyn Executor>, None))
+        } else {
+            crate::wiring::executor(case_arc, a.workers, &a.bus, &sweep_id, &out, http.as_ref())
+        };
+        (started, solving.join())
+    });
+    let solutions = solutions.map_err(|_| anyhow::anyhow!("the linear p-k thread panicked"))?;
+    let (mut executor, dash) = started?;
+    setup.hints_q_pa =
+        given_hints.unwrap_or_else(|| flutter_coordinator::linear::search_hints(&solutions, aero));
+    let pk_strip = solutions.curve(LinearAero::Strip);
     if let Some(d) = &dash {
-        d.set_linear(&sweep_id, &machs, &pk_hints);
+        d.set_linear(&sweep_id, &machs, &pk_strip);
     }
     // Runs done per Mach number and whether its search ended, for the status line.
     let mut progress = Progress::new(a.json);
     let mut per_mach: Vec<(f64, usize, bool)> = machs.iter().map(|&m| (m, 0, false)).collect();
     let mut running = 0usize;
+    let histories = output::HistoryWriter::start(out.clone())?;
     let mut observe = |e: SweepEvent<'_>| {
         progress.clear();
         match e {
@@ -517,6 +532,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
                 if let Some(d) = &dash {
                     d.on_record(&sweep_id, record, fit);
                 }
+                histories.write(mach, record);
                 let d = match &fit.evaluation {
                     Evaluation::Damped {
                         damping_ratio,
@@ -573,11 +589,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         resumed,
         &mut observe,
     )?;
-    drop(executor);
-    let curve = match linear {
-        LinearAero::Strip => pk_hints.clone(),
-        other => flutter_coordinator::linear::linear_curve(&case, &model, &machs, other),
-    };
+    let curve = solutions.curve(linear);
     if let Some(d) = &dash {
         d.set_linear(&sweep_id, &machs, &curve);
         d.set_status(flutter_coordinator::driver::sweep_status(
@@ -595,11 +607,23 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     if let Some(d) = &dash {
         d.set_flight(&sweep_id, output::flight_rows(&b));
     }
-    write_time_histories(&out, &outcomes)?;
-    output::write_file(&out, "boundary.json", &serde_json::to_string_pretty(&b)?)?;
-    output::write_file(&out, "boundary.csv", &output::boundary_csv(&b))?;
-    flutter_coordinator::plots::write_sweep_plots(&out, &case, &b, &outcomes)?;
-    write_sweep_f06(&out, &case, &model, aero, linear, &outcomes)?;
+    // The outputs are written while the bus and its workers shut down.
+    let written = std::thread::scope(|sc| {
+        let plots =
+            sc.spawn(|| flutter_coordinator::plots::write_sweep_plots(&out, &case, &b, &outcomes));
+        let files = (|| -> Result<()> {
+            output::write_file(&out, "boundary.json", &serde_json::to_string_pretty(&b)?)?;
+            output::write_file(&out, "boundary.csv", &output::boundary_csv(&b))?;
+            write_sweep_f06(&out, &case, aero, linear, &solutions, &outcomes)
+        })();
+        drop(executor);
+        let plots = plots
+            .join()
+            .map_err(|_| anyhow::anyhow!("the plot writer panicked"))?;
+        files.and(plots)
+    });
+    histories.finish()?;
+    written?;
     print_boundary(a, &case, aero, &out, &b)?;
     if let Some(d) = &dash {
         if a.http_hold {
@@ -699,16 +723,16 @@ fn print_boundary(
 }
 
 /// `flutter-summary.f06` of a sweep: per Mach number the time-domain runs, the strip
-/// p-k scan (the search's bracket) and, with `--linear dlm`, the doublet-lattice scan.
+/// p-k scan (the search's bracket) and, with `--linear dlm`, the doublet-lattice scan
+/// (from the sweep's `linear` solutions).
 fn write_sweep_f06(
     out: &Path,
     case: &Case,
-    model: &ModalModel,
     aero: AeroModel,
     linear: LinearAero,
+    solutions: &LinearSolutions,
     outcomes: &[flutter_coordinator::driver::MachOutcome],
 ) -> Result<()> {
-    use flutter_coordinator::linear::pk_scan;
     let b_ref = 0.5 * case.planform.root_chord_m;
     let mut methods = vec![LinearAero::Strip];
     if linear != LinearAero::Strip {
@@ -716,7 +740,7 @@ fn write_sweep_f06(
     }
     let td_label = aero.name().to_uppercase();
     let mut blocks = Vec::new();
-    for o in outcomes {
+    for (i, o) in outcomes.iter().enumerate() {
         if let Some(s) = flutter_coordinator::f06_out::time_domain_summary(
             &case.name,
             &td_label,
@@ -727,14 +751,14 @@ fn write_sweep_f06(
             blocks.push(s);
         }
         for &m in &methods {
-            match pk_scan(case, model, o.mach, m) {
-                Ok(scan) => blocks.push(flutter_coordinator::f06_out::pk_summary(
+            // A failed solution was logged when it was solved.
+            if let Some(r) = solutions.result(m, i) {
+                blocks.push(flutter_coordinator::f06_out::pk_summary(
                     &case.name,
                     m.f06_label(),
                     blocks.len() + 1,
-                    &scan,
-                )),
-                Err(e) => tracing::warn!("F06 summary: {e:#}"),
+                    &r.scan,
+                ));
             }
         }
     }
@@ -743,28 +767,6 @@ fn write_sweep_f06(
         "flutter-summary.f06",
         &flutter_coordinator::f06_out::f06_text(&blocks),
     )
-}
-
-/// Writes every run's time-history CSV, formatting them on the machine's cores (the
-/// CSV text of a strip run's 6459 samples takes longer to format than the run took).
-fn write_time_histories(
-    out: &Path,
-    outcomes: &[flutter_coordinator::driver::MachOutcome],
-) -> Result<()> {
-    let all: Vec<(f64, &flutter_proto::RunRecord)> = outcomes
-        .iter()
-        .flat_map(|o| o.runs.iter().map(move |(r, _)| (o.mach, r)))
-        .collect();
-    flutter_coordinator::par::map_on_cores(&all, 4, |(mach, rec)| {
-        output::write_file(
-            out,
-            &output::time_history_name(*mach, rec),
-            &output::time_history_csv(rec),
-        )
-    })
-    .map_err(|_| anyhow::anyhow!("a time-history writer thread panicked"))?
-    .into_iter()
-    .collect()
 }
 
 fn status_line(s: &SearchStatus) -> String {
