@@ -66,8 +66,9 @@ pub struct RunSpec {
 /// uncertainty (the larger of its refit spread and its change since the previous check)
 /// is at most `zeta_tolerance` (or 2 % of |zeta|, if larger) and its sign is certain
 /// (|zeta| at least three times the uncertainty), or, for a run near neutral (|zeta| at
-/// most `zeta_tolerance`), once the uncertainty is at most a third of `zeta_tolerance`. The rule is a function of the run's own samples only, so where the run
-/// happens cannot change where it ends.
+/// most `zeta_tolerance`), once the uncertainty is at most half of `zeta_tolerance`.
+/// The rule is a function of the run's own samples only, so where the run happens
+/// cannot change where it ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EarlyStop {
     /// Steps between checks (a multiple of `sample_stride`).

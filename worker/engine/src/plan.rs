@@ -153,26 +153,33 @@ pub fn run_spec(
     })
 }
 
-/// Cycles of the lowest mode before the first early-stop check.
-pub const EARLY_STOP_MIN_CYCLES: f64 = 2.0;
-/// Cycles of the lowest mode between early-stop checks.
-pub const EARLY_STOP_CHECK_CYCLES: f64 = 1.0;
+/// Cycles of the lowest mode before the first early-stop check (a multiple of
+/// [`EARLY_STOP_CHECK_CYCLES`]). The first check only gives the next one a previous
+/// value, so the earliest end is one check later, at 2 cycles.
+pub const EARLY_STOP_MIN_CYCLES: f64 = 1.5;
+/// Cycles of the lowest mode between early-stop checks. Half a cycle: a run ends on
+/// average a quarter of a cycle after its damping is known (a whole cycle between
+/// checks cost half a cycle), and the change since the previous check, half of the
+/// rule's uncertainty, is measured over the half cycle the fit gained.
+pub const EARLY_STOP_CHECK_CYCLES: f64 = 0.5;
 /// Damping-ratio uncertainty a TSD run may end with. The slope of the damping ratio
-/// against Q near flutter is about 0.03 / Q_f on the Goland and AGARD wings (docs/
-/// validation.md), so 1e-4 moves a root through this run by about 0.3 % of Q_f at
-/// most, and much less through the runs nearest neutral, whose damping ratio must be
-/// at least three times its uncertainty to end early.
+/// against Q at the flutter point of the seed wing's TSD boundary is 7e-6 /Pa (M 0.875,
+/// the flattest) to 2.6e-5 /Pa (M 0.70), 0.06-0.3 / Q_f (bench/boundary-tsd.md,
+/// 2026-12-18), so 1e-4 moves a root through this run by at most about 0.16 % of Q_f,
+/// and the runs nearest neutral, which end with at most half of it (or a third of
+/// their damping ratio), by at most 0.08 %.
 pub const EARLY_STOP_ZETA_TOLERANCE: f64 = 1.0e-4;
 
-/// The early-stop rule of TSD runs: checks every cycle of the lowest natural
-/// frequency `omega_min_rad_s` from 2 cycles on, at multiples of the sample stride.
+/// The early-stop rule of TSD runs: checks every half cycle of the lowest natural
+/// frequency `omega_min_rad_s` from 1.5 cycles on, at multiples of the sample stride.
 pub fn tsd_early_stop(omega_min_rad_s: f64, dt_s: f64, sample_stride: u64) -> EarlyStop {
     let stride = sample_stride.max(1);
     let cycle_steps = 2.0 * std::f64::consts::PI / omega_min_rad_s / dt_s;
     let every = ((EARLY_STOP_CHECK_CYCLES * cycle_steps / stride as f64).round() as u64).max(1);
+    let checks_before = (EARLY_STOP_MIN_CYCLES / EARLY_STOP_CHECK_CYCLES).round() as u64;
     EarlyStop {
         check_every_steps: every * stride,
-        min_steps: (EARLY_STOP_MIN_CYCLES * cycle_steps).ceil() as u64,
+        min_steps: checks_before * every * stride,
         zeta_tolerance: EARLY_STOP_ZETA_TOLERANCE,
     }
 }

@@ -395,30 +395,30 @@ struct StopMonitor {
 /// The uncertainty of a damping ratio is compared with its magnitude by this factor
 /// for the sign to count as certain.
 const SIGN_FACTOR: f64 = 3.0;
+/// A run near neutral (|zeta| at most the rule's tolerance) ends without a certain
+/// sign once its uncertainty is at most the tolerance over this factor: what such a
+/// run's error does to the flutter Q is its uncertainty over the slope of zeta against
+/// Q, whichever side of neutral it lies (see `plan::EARLY_STOP_ZETA_TOLERANCE`).
+const NEUTRAL_FACTOR: f64 = 2.0;
 /// Far from neutral the search needs a damping ratio only to this fraction of itself:
 /// a run's error moves a secant root in proportion to the other end's damping ratio
 /// over the square of the difference, small when this run's damping ratio is large.
 const RELATIVE_TOLERANCE: f64 = 0.02;
-/// Samples of the decimated record the check fits (the finished record's fit uses 300;
-/// the check is repeated, so it is kept cheaper: the pencil's cost grows as its size
-/// cubed).
-const CHECK_SAMPLES: usize = 150;
-/// Largest pencil parameter of the check.
-const CHECK_PENCIL: usize = 60;
 
 impl StopMonitor {
     /// Whether the damping of the record so far is known well enough: the least-damped
-    /// pole of the matrix pencil (the identification the coordinator applies to the
-    /// finished record, without its split-record test), its uncertainty the larger of
-    /// its refit spread and its change since the previous check. The record is
-    /// decimated towards [`CHECK_SAMPLES`] samples (as far as the fastest mode allows)
-    /// and the pencil capped at [`CHECK_PENCIL`], so the cubic part of the cost is fixed
-    /// and only the Hankel products and the residue fit grow, linearly, with the record.
+    /// pole of the matrix pencil with the options the coordinator fits the finished
+    /// record with (`flutter_analysis::evaluate::pencil_options`: decimation towards
+    /// 300 samples, pencil at most 250), without its split-record test, so the rule
+    /// judges the damping ratio the search will be given; its uncertainty is the larger
+    /// of its refit spread and its change since the previous check. (A cheaper check,
+    /// 150 samples and a pencil of at most 60, spanned a third of a cycle of the
+    /// flutter mode on the paper mesh, where the 97 Hz mode keeps the record from being
+    /// decimated, and disagreed with the finished record's fit by up to 1e-2 for the
+    /// first five cycles: bench/boundary-tsd.md, 2026-12-18.)
     fn settled(&mut self) -> bool {
         let opts = flutter_analysis::identify::PencilOptions {
             split: false,
-            target_samples: CHECK_SAMPLES,
-            max_pencil: CHECK_PENCIL,
             ..flutter_analysis::evaluate::pencil_options()
         };
         let refs: Vec<&[f64]> = self.channels.iter().map(Vec::as_slice).collect();
@@ -443,10 +443,10 @@ impl StopMonitor {
             .max(RELATIVE_TOLERANCE * zeta.abs());
         let sign_certain = zeta.abs() >= SIGN_FACTOR * u;
         // A run this close to neutral is known well enough without a certain sign: its
-        // damping ratio is within a third of the tolerance of zero, so the root is
-        // within that of this run's Q, whichever side it lies.
-        let neutral =
-            u <= self.rule.zeta_tolerance / SIGN_FACTOR && zeta.abs() <= self.rule.zeta_tolerance;
+        // error moves the root by its uncertainty over the slope of zeta against Q,
+        // whichever side of neutral it lies, and that is half the tolerance's.
+        let neutral = u <= self.rule.zeta_tolerance / NEUTRAL_FACTOR
+            && zeta.abs() <= self.rule.zeta_tolerance;
         matched > 0 && u <= needed && (sign_certain || neutral)
     }
 }
