@@ -30,6 +30,24 @@ use std::time::Duration;
 /// Job ids: `mach_index * JOB_STRIDE + n`, n the n-th run proposed at that Mach.
 pub const JOB_STRIDE: u64 = 1000;
 
+/// Most a run's early-stop tolerance is widened over the planned one, as a factor: a
+/// slope from two runs is an estimate, and a steep one (two runs of a mode far from
+/// neutral) would otherwise let a run near the root end with its sign unknown.
+pub const ZETA_TOLERANCE_WIDENING_MAX: f64 = 4.0;
+
+/// The damping-ratio tolerance of a run's early stop: the plan's `planned` (the rule
+/// for any run, `flutter_engine::plan::EARLY_STOP_ZETA_TOLERANCE`), widened to what the
+/// search can afford at this run's Q (`MachSearch::zeta_tolerance`, from the slope of
+/// the damping ratio there), at most [`ZETA_TOLERANCE_WIDENING_MAX`] times the planned
+/// one; never narrowed (the planned one is what the flattest slope measured needs).
+pub fn widened_zeta_tolerance(planned: f64, affordable: f64) -> f64 {
+    if affordable.is_finite() {
+        affordable.clamp(planned, ZETA_TOLERANCE_WIDENING_MAX * planned)
+    } else {
+        planned
+    }
+}
+
 /// What to sweep.
 #[derive(Debug, Clone)]
 pub struct SweepSetup {
@@ -249,6 +267,12 @@ pub fn run_sweep(
                     })?;
                     if setup.full_records {
                         spec.early_stop = None;
+                    }
+                    if let (Some(rule), Some(u)) = (
+                        spec.early_stop.as_mut(),
+                        outcomes[mi].search.zeta_tolerance(q),
+                    ) {
+                        rule.zeta_tolerance = widened_zeta_tolerance(rule.zeta_tolerance, u);
                     }
                     if let Some(rec) = replay.remove(&job_id).filter(|r| r.spec == spec) {
                         let fit = evaluate_run(&rec);

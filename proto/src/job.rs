@@ -64,7 +64,7 @@ pub struct RunSpec {
 /// is identified on the record so far at fixed step counts (every `check_every_steps`
 /// from `min_steps` on), and the run ends at the first check where that damping ratio's
 /// uncertainty (the larger of its refit spread and its change since the previous check)
-/// is at most `zeta_tolerance` (or 2 % of |zeta|, if larger) and its sign is certain
+/// is at most `zeta_tolerance` (or 5 % of |zeta|, if larger) and its sign is certain
 /// (|zeta| at least three times the uncertainty), or, for a run near neutral (|zeta| at
 /// most `zeta_tolerance`), once the uncertainty is at most half of `zeta_tolerance`.
 /// The rule is a function of the run's own samples only, so where the run happens

@@ -180,6 +180,9 @@ pub struct MachSearch {
     /// The Qs proposed as a model root (decisions depend on what was proposed, never on
     /// the order in which results arrived).
     aimed: Vec<f64>,
+    /// The damping-ratio uncertainty each proposed run may end with, where the runs so
+    /// far give a slope of zeta against Q near it ([`MachSearch::zeta_tolerance`]).
+    affordable: Vec<(f64, f64)>,
 }
 
 /// Growth factor of the geometric bracket expansion (where zeta_min does not fall).
@@ -208,6 +211,10 @@ const NEAR_END: f64 = 0.1;
 const ERROR_FRACTION: f64 = 0.25;
 /// Relative half-width of the first bracket around a hint.
 const HINT_SPREAD: f64 = 0.05;
+/// The share of the stop's allowed error of the root (`ERROR_FRACTION` times the
+/// tolerance) that one run's damping-ratio uncertainty may take
+/// ([`MachSearch::zeta_tolerance`]).
+const RUN_SHARE: f64 = 0.5;
 
 impl MachSearch {
     /// Starts a search. Errors name the bad setting.
@@ -253,6 +260,7 @@ impl MachSearch {
             phase: Phase::Start,
             status: SearchStatus::Searching,
             aimed: Vec::new(),
+            affordable: Vec::new(),
         })
     }
 
@@ -312,8 +320,48 @@ impl MachSearch {
     }
 
     fn propose(&mut self, q: f64) {
+        if let Some(slope) = self.local_slope(q) {
+            let share = RUN_SHARE * ERROR_FRACTION * self.cfg.rel_tolerance * q;
+            self.affordable.push((q, share * slope.abs()));
+        }
         self.outstanding.push(q);
         self.to_hand_out.push(q);
+    }
+
+    /// The damping-ratio uncertainty (fraction of critical) the run proposed at `q_pa`
+    /// may end with, `None` where the runs before it gave no slope (the opening runs):
+    /// an error u in a run's damping ratio moves a root through it by u / |slope| at
+    /// most (by that for a run at the root, less for runs farther out), so u =
+    /// `RUN_SHARE` (a half) of the stop's allowed error of the root (a quarter of the
+    /// relative tolerance, times Q) times the slope of zeta against Q there: the secant
+    /// through the two identified runs nearest `q_pa` on the least-damped mode of the
+    /// nearer, if zeta falls there. A function of the runs recorded before the
+    /// proposal, so as deterministic as the proposal itself; an early-stop rule can
+    /// carry it into the run's specification before the run starts.
+    pub fn zeta_tolerance(&self, q_pa: f64) -> Option<f64> {
+        self.affordable
+            .iter()
+            .find(|(q, _)| q.to_bits() == q_pa.to_bits())
+            .map(|(_, u)| *u)
+    }
+
+    /// Slope of zeta_min against Q, 1/Pa, near `q`: the secant through the two
+    /// identified runs nearest `q` whose least-damped modes lie within [`SAME_MODE`] in
+    /// frequency of the nearest one's, if it falls (a rising zeta_min is another mode
+    /// than the one that goes unstable, and says nothing about the root).
+    fn local_slope(&self, q: f64) -> Option<f64> {
+        let dist = |p: &(f64, f64)| (p.0 - q).abs();
+        let nearest = self
+            .finite(None)
+            .into_iter()
+            .min_by(|a, b| dist(a).total_cmp(&dist(b)))?;
+        let mut same = self.finite(self.frequency_at(nearest.0));
+        same.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+        let [(q1, z1), (q2, z2), ..] = same[..] else {
+            return None;
+        };
+        let slope = (z2 - z1) / (q2 - q1);
+        (slope.is_finite() && slope < 0.0).then_some(slope)
     }
 
     fn finish(&mut self, status: SearchStatus) {

@@ -401,9 +401,12 @@ const SIGN_FACTOR: f64 = 3.0;
 /// Q, whichever side of neutral it lies (see `plan::EARLY_STOP_ZETA_TOLERANCE`).
 const NEUTRAL_FACTOR: f64 = 2.0;
 /// Far from neutral the search needs a damping ratio only to this fraction of itself:
-/// a run's error moves a secant root in proportion to the other end's damping ratio
-/// over the square of the difference, small when this run's damping ratio is large.
-const RELATIVE_TOLERANCE: f64 = 0.02;
+/// an error r |zeta_2| in one end of a secant through (Q_1, zeta_1), (Q_2, zeta_2)
+/// moves its root by r (Q_2 - Q_1) |zeta_1 zeta_2| / (zeta_1 - zeta_2)^2: at most r / 4
+/// of the bracket, and where the other end is near neutral (the brackets the search
+/// stops on; |zeta_1| at most a tenth of |zeta_2|) at most r / 10 of it, 0.05 % of Q
+/// for a 10 % wide bracket at r = 5 %.
+const RELATIVE_TOLERANCE: f64 = 0.05;
 
 impl StopMonitor {
     /// Whether the damping of the record so far is known well enough: the least-damped
@@ -591,7 +594,7 @@ mod tests {
     /// early-stop rule ends at a check step before its last step, and its samples are
     /// those of the full run up to there, bit for bit (the rule only truncates). The
     /// damping ratio the rule accepted agrees with the full record's fit within the
-    /// rule's tolerance (1e-4 or 2 % of itself) times the sign factor's headroom (3),
+    /// rule's tolerance (1e-4 or 5 % of itself) times the sign factor's headroom (3),
     /// the bound its acceptance test implies.
     #[test]
     fn early_stop_truncates_a_damped_run_at_a_check() {
@@ -649,7 +652,7 @@ mod tests {
         );
         assert!(zs > 0.0 && zl > 0.0);
         assert!(
-            (zs - zl).abs() <= 3.0 * 1e-4f64.max(0.02 * zl.abs()),
+            (zs - zl).abs() <= 3.0 * 1e-4f64.max(0.05 * zl.abs()),
             "{zs} vs {zl}"
         );
     }
