@@ -635,6 +635,17 @@ mod tests {
         assert!(rel.abs() < 0.015, "{ours} vs {}", fp.q_flutter_pa);
     }
 
+    /// A run's early-stop tolerance is the search's affordable one, kept between the
+    /// planned one (never narrower) and 4 times it; an unusable value leaves the plan's.
+    #[test]
+    fn a_runs_tolerance_is_widened_within_bounds() {
+        assert_eq!(widened_zeta_tolerance(1e-4, 5e-5), 1e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, 2.5e-4), 2.5e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, 1e-2), 4e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, f64::NAN), 1e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, f64::INFINITY), 1e-4);
+    }
+
     /// Accuracy regression of the TSD boundary with the search's defaults (model-based
     /// stop, early-stopped runs) on the coarse mesh, at the bucket (M 0.875, no shock)
     /// and just past it (M 0.90, a moving shock). The stored values are the coarse-mesh
@@ -645,8 +656,10 @@ mod tests {
     /// answer): at most 6 runs per Mach number (the bracket search from the strip p-k
     /// hints, half the TSD flutter Q, needed 8 and 10; this search from the strip hints
     /// 6 and 7; from the DLM hints 3 and 6, one of them the run that closes a lopsided
-    /// bracket at M 0.90) and at most 13500 steps for the two Mach numbers (the strip
-    /// hints: 7206 + 8092 = 15298; the DLM hints: 4668 + 8094 = 12762). The bound is on
+    /// bracket at M 0.90) and at most 9000 steps for the two Mach numbers (the strip
+    /// hints: 7206 + 8092 = 15298; the DLM hints: 4668 + 8094 = 12762; with the early
+    /// stop fitting as the finished record does, half-cycle checks: 3286 + 4469 = 7755,
+    /// bench/boundary-tsd.md 2026-12-18). The bound is on
     /// the steps of the whole search, not per run: a good hint leaves out the short
     /// runs far from neutral, so fewer runs average more steps each (1556 and 1349).
     #[test]
@@ -699,7 +712,7 @@ mod tests {
             total_steps += steps.iter().sum::<u64>();
         }
         eprintln!("coarse TSD: {total_steps} steps in all");
-        if total_steps > 13500 {
+        if total_steps > 9000 {
             failures.push(format!("{total_steps} steps in all"));
         }
         assert!(failures.is_empty(), "{failures:?}");

@@ -1011,6 +1011,50 @@ mod tests {
         assert!(s.runs().len() <= 7, "{qs:?}");
     }
 
+    /// The damping tolerance a proposed run may end with follows from the slope of the
+    /// runs recorded before it: none for the opening pair (no runs yet), and for the
+    /// run after them on a linear law zeta = 0.04 (1 - Q / Q_f), exactly (to
+    /// round-off, 1e-12 relative) a half of the stop's allowed error of the root,
+    /// 0.25 % of Q, times the slope 0.04 / Q_f; the same whichever order the pair came
+    /// back in. A zeta_min that rises with Q (another mode than the one that goes
+    /// unstable) gives none.
+    #[test]
+    fn a_runs_damping_tolerance_follows_the_slope_before_it() {
+        let q_f = 11500.0;
+        let mut tolerances = Vec::new();
+        for reverse in [false, true] {
+            let mut s = MachSearch::new(cfg(Some(9000.0))).unwrap();
+            let mut first = s.pending();
+            assert!(first.iter().all(|q| s.zeta_tolerance(*q).is_none()));
+            if reverse {
+                first.reverse();
+            }
+            for q in first {
+                assert!(s.record(q, linear_law(q_f)(q)));
+            }
+            let next = s.pending();
+            assert_eq!(next.len(), 1);
+            let q = next[0];
+            let u = s.zeta_tolerance(q).unwrap();
+            let expected = RUN_SHARE * ERROR_FRACTION * 0.01 * q * 0.04 / q_f;
+            assert!((u - expected).abs() <= 1e-12 * expected, "{u} vs {expected}");
+            tolerances.push((q.to_bits(), u.to_bits()));
+        }
+        assert_eq!(tolerances[0], tolerances[1]);
+        let rising = |q: f64| Evaluation::Damped {
+            damping_ratio: 0.01 + 1e-7 * q,
+            frequency_hz: 97.0,
+            mode: 5,
+        };
+        let mut s = MachSearch::new(cfg(Some(9000.0))).unwrap();
+        for q in s.pending() {
+            s.record(q, rising(q));
+        }
+        let next = s.pending();
+        assert_eq!(next.len(), 1);
+        assert_eq!(s.zeta_tolerance(next[0]), None);
+    }
+
     #[test]
     fn no_flutter_and_unstable_at_minimum() {
         let stable = |_q: f64| Evaluation::Damped {

@@ -183,3 +183,24 @@ pub fn tsd_early_stop(omega_min_rad_s: f64, dt_s: f64, sample_stride: u64) -> Ea
         zeta_tolerance: EARLY_STOP_ZETA_TOLERANCE,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rule's step counts: a check every half cycle of the lowest mode (rounded to
+    /// the sample stride), the first check at 1.5 cycles on the check grid itself (so
+    /// it is not skipped to the next multiple), whatever the stride. Exact integers.
+    #[test]
+    fn tsd_checks_every_half_cycle_from_one_and_a_half() {
+        // 212.5 steps per cycle (the seed wing at M 0.875 on the paper mesh).
+        let dt = 1.0e-3;
+        let omega = 2.0 * std::f64::consts::PI / (212.5 * dt);
+        let r = tsd_early_stop(omega, dt, 1);
+        assert_eq!((r.check_every_steps, r.min_steps), (106, 318));
+        assert_eq!(r.zeta_tolerance, EARLY_STOP_ZETA_TOLERANCE);
+        let r = tsd_early_stop(omega, dt, 4);
+        assert_eq!((r.check_every_steps, r.min_steps), (108, 324));
+        assert_eq!(r.min_steps % r.check_every_steps, 0);
+    }
+}
