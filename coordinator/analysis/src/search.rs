@@ -1037,7 +1037,10 @@ mod tests {
             let q = next[0];
             let u = s.zeta_tolerance(q).unwrap();
             let expected = RUN_SHARE * ERROR_FRACTION * 0.01 * q * 0.04 / q_f;
-            assert!((u - expected).abs() <= 1e-12 * expected, "{u} vs {expected}");
+            assert!(
+                (u - expected).abs() <= 1e-12 * expected,
+                "{u} vs {expected}"
+            );
             tolerances.push((q.to_bits(), u.to_bits()));
         }
         assert_eq!(tolerances[0], tolerances[1]);
