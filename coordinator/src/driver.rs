@@ -30,6 +30,24 @@ use std::time::Duration;
 /// Job ids: `mach_index * JOB_STRIDE + n`, n the n-th run proposed at that Mach.
 pub const JOB_STRIDE: u64 = 1000;
 
+/// Most a run's early-stop tolerance is widened over the planned one, as a factor: a
+/// slope from two runs is an estimate, and a steep one (two runs of a mode far from
+/// neutral) would otherwise let a run near the root end with its sign unknown.
+pub const ZETA_TOLERANCE_WIDENING_MAX: f64 = 4.0;
+
+/// The damping-ratio tolerance of a run's early stop: the plan's `planned` (the rule
+/// for any run, `flutter_engine::plan::EARLY_STOP_ZETA_TOLERANCE`), widened to what the
+/// search can afford at this run's Q (`MachSearch::zeta_tolerance`, from the slope of
+/// the damping ratio there), at most [`ZETA_TOLERANCE_WIDENING_MAX`] times the planned
+/// one; never narrowed (the planned one is what the flattest slope measured needs).
+pub fn widened_zeta_tolerance(planned: f64, affordable: f64) -> f64 {
+    if affordable.is_finite() {
+        affordable.clamp(planned, ZETA_TOLERANCE_WIDENING_MAX * planned)
+    } else {
+        planned
+    }
+}
+
 /// What to sweep.
 #[derive(Debug, Clone)]
 pub struct SweepSetup {
@@ -249,6 +267,12 @@ pub fn run_sweep(
                     })?;
                     if setup.full_records {
                         spec.early_stop = None;
+                    }
+                    if let (Some(rule), Some(u)) = (
+                        spec.early_stop.as_mut(),
+                        outcomes[mi].search.zeta_tolerance(q),
+                    ) {
+                        rule.zeta_tolerance = widened_zeta_tolerance(rule.zeta_tolerance, u);
                     }
                     if let Some(rec) = replay.remove(&job_id).filter(|r| r.spec == spec) {
                         let fit = evaluate_run(&rec);
@@ -612,6 +636,17 @@ mod tests {
         assert!(rel.abs() < 0.015, "{ours} vs {}", fp.q_flutter_pa);
     }
 
+    /// A run's early-stop tolerance is the search's affordable one, kept between the
+    /// planned one (never narrower) and 4 times it; an unusable value leaves the plan's.
+    #[test]
+    fn a_runs_tolerance_is_widened_within_bounds() {
+        assert_eq!(widened_zeta_tolerance(1e-4, 5e-5), 1e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, 2.5e-4), 2.5e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, 1e-2), 4e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, f64::NAN), 1e-4);
+        assert_eq!(widened_zeta_tolerance(1e-4, f64::INFINITY), 1e-4);
+    }
+
     /// Accuracy regression of the TSD boundary with the search's defaults (model-based
     /// stop, early-stopped runs) on the coarse mesh, at the bucket (M 0.875, no shock)
     /// and just past it (M 0.90, a moving shock). The stored values are the coarse-mesh
@@ -622,8 +657,10 @@ mod tests {
     /// answer): at most 6 runs per Mach number (the bracket search from the strip p-k
     /// hints, half the TSD flutter Q, needed 8 and 10; this search from the strip hints
     /// 6 and 7; from the DLM hints 3 and 6, one of them the run that closes a lopsided
-    /// bracket at M 0.90) and at most 13500 steps for the two Mach numbers (the strip
-    /// hints: 7206 + 8092 = 15298; the DLM hints: 4668 + 8094 = 12762). The bound is on
+    /// bracket at M 0.90) and at most 9000 steps for the two Mach numbers (the strip
+    /// hints: 7206 + 8092 = 15298; the DLM hints: 4668 + 8094 = 12762; with the early
+    /// stop fitting as the finished record does, half-cycle checks: 3286 + 4469 = 7755,
+    /// bench/boundary-tsd.md 2026-12-18). The bound is on
     /// the steps of the whole search, not per run: a good hint leaves out the short
     /// runs far from neutral, so fewer runs average more steps each (1556 and 1349).
     #[test]
@@ -678,7 +715,7 @@ mod tests {
             total_steps += steps.iter().sum::<u64>();
         }
         eprintln!("coarse TSD: {total_steps} steps in all");
-        if total_steps > 13500 {
+        if total_steps > 9000 {
             failures.push(format!("{total_steps} steps in all"));
         }
         assert!(failures.is_empty(), "{failures:?}");
