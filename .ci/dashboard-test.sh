@@ -162,6 +162,10 @@ grep -q 'id="sweep-state" data-finished="true"' "$work/end.html" || fail "the fi
 n_b=$(jq '[.boundary[] | select(.q_flutter_pa != null)] | length' "$work/out/boundary.json")
 n_end=$(wc -l <"$work/end.txt")
 [ "$n_end" -eq "$n_b" ] || fail "final page shows $n_end Q_f, boundary.json has $n_b"
+# The final queue view counts every run of boundary.json, none still running.
+n_runs=$(jq '[.boundary[].runs[]] | length' "$work/out/boundary.json")
+grep -q "0 queued, 0 running, $n_runs finished" "$work/end.html" ||
+    fail "the final page does not show 0 queued, 0 running, $n_runs finished: $(grep -o '[0-9]* queued, [0-9]* running, [0-9]* finished' "$work/end.html")"
 check_against_boundary "$work/mid.txt" "mid-sweep"
 check_against_boundary "$work/end.txt" "end"
 echo "dashboard test: screenshots in $ART"

@@ -130,9 +130,10 @@ pub struct PointArgs {
     pub out: Option<PathBuf>,
     #[arg(long)]
     pub json: bool,
-    /// Threads of the flow solver within the run (TSD runs).
-    #[arg(long, value_name = "M", default_value_t = 1)]
-    pub solver_threads: usize,
+    /// Threads of the flow solver within the run (TSD runs; default: the machine's
+    /// cores). The results do not depend on the thread count, bit for bit.
+    #[arg(long, value_name = "M")]
+    pub solver_threads: Option<usize>,
 }
 
 /// `flutter point CASE --mach M --q Q`.
@@ -141,12 +142,12 @@ pub fn point(a: &PointArgs) -> Result<()> {
     let aero = AeroModel::from(a.aero);
     check_mach(a.mach, aero)?;
     check_q(a.q_pa)?;
-    if a.solver_threads == 0 || a.solver_threads > 1024 {
-        bail!(
-            "--solver-threads {}: must be from 1 to 1024",
-            a.solver_threads
-        );
-    }
+    let solver_threads = match a.solver_threads {
+        Some(n @ 1..=1024) => n,
+        Some(n) => bail!("--solver-threads {n}: must be from 1 to 1024"),
+        // A point is one run: nothing else wants the cores.
+        None => std::thread::available_parallelism().map_or(1, |n| n.get().min(1024)),
+    };
     let model = load_model(&case)?;
     let mut spec = run_spec(&case, &model, a.mach, a.q_pa, aero).context("planning the run")?;
     if let Some(s) = a.steps {
@@ -184,7 +185,7 @@ pub fn point(a: &PointArgs) -> Result<()> {
         &case,
         &spec,
         &RunContext {
-            threads: a.solver_threads,
+            threads: solver_threads,
             ..RunContext::default()
         },
         &mut collector,

@@ -321,6 +321,9 @@ impl Core {
                 );
             }
         }
+        // The last view, so that a monitor's final picture counts every run the sweep
+        // finished (the periodic one may predate the last results by an interval).
+        self.publish_view(Instant::now());
     }
 
     fn handle(&mut self, ev: Event) {
@@ -341,6 +344,9 @@ impl Core {
                     .put(encode(&Message::SweepStatus(s.clone())))
                     .wait();
                 self.status = Some(s);
+                // The view with it: the status reflects the results recorded so far,
+                // and the view's counts should not lag behind it.
+                self.publish_view(Instant::now());
             }
             Event::SteadyRequest(q, r, frame) => self.steady_request(q, r, &frame),
             Event::SteadyUpload(q, u, frame) => {
@@ -899,10 +905,16 @@ impl Core {
             self.revoke(job, &why);
         }
         if now.duration_since(self.last_view) >= self.opts.view_interval {
-            self.last_view = now;
-            let v = self.view(now);
-            let _ = self.view_pub.put(encode(&Message::MonitorView(v))).wait();
+            self.publish_view(now);
         }
+    }
+
+    /// Publishes the monitors' view of the queue now (CongestionControl::Drop, like
+    /// every view: a monitor may miss one, the sweep never waits).
+    fn publish_view(&mut self, now: Instant) {
+        self.last_view = now;
+        let v = self.view(now);
+        let _ = self.view_pub.put(encode(&Message::MonitorView(v))).wait();
     }
 
     fn view(&self, now: Instant) -> MonitorView {
