@@ -38,13 +38,18 @@ coord=""
 worker=""
 driver=""
 cleanup() {
+    # Close the browser through its session first: ChromeDriver's exit leaves it running.
+    [ -n "${sid:-}" ] && curl -sf -X DELETE "$wd/session/$sid" >/dev/null 2>&1 || true
     [ -n "$driver" ] && kill -TERM "$driver" 2>/dev/null || true
     [ -n "$worker" ] && { kill -CONT "$worker" 2>/dev/null || true; kill -TERM "$worker" 2>/dev/null || true; }
     [ -n "$coord" ] && kill -TERM "$coord" 2>/dev/null || true
     sleep 0.5
     [ -n "$worker" ] && kill -KILL "$worker" 2>/dev/null || true
     [ -n "$coord" ] && kill -KILL "$coord" 2>/dev/null || true
-    rm -rf "$work"
+    pkill -KILL -f -- "--user-data-dir=$work/chrome-profile" 2>/dev/null || true
+    # A browser process still writing its profile makes rm fail once: retry, and never
+    # let the clean-up decide the test's exit status.
+    rm -rf "$work" 2>/dev/null || { sleep 1; rm -rf "$work" 2>/dev/null || true; }
 }
 trap cleanup EXIT
 fail() {
