@@ -221,7 +221,10 @@ fn a_sweep_across_namespaces_survives_cut_slow_lossy_links_and_a_router_restart(
     run("nft", &["--version"]);
     run("tc", &["-V"]);
     let dir = TempDir::new("netns");
-    let machs = [0.0, 0.5, 0.7];
+    // Five Mach numbers (about 20 short strip runs): enough work left for every phase
+    // below (the cut, the frozen and the killed worker, the router restart) however
+    // fast the runs go; with three (12 runs) the sweep could end before the restart.
+    let machs = [0.0, 0.3, 0.5, 0.6, 0.7];
     let (case, _) = small_goland(dir.path(), 4.0, 24, &machs);
     let case = case.to_str().unwrap().to_string();
     let (flutter, worker, net_bin) = (
