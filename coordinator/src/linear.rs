@@ -151,16 +151,22 @@ pub struct LinearSolutions {
 }
 
 impl LinearSolutions {
-    /// Solves every method of `methods` at every Mach number of `machs`, all of them
-    /// independent, on the machine's cores.
+    /// Solves every method of `methods` (a repeated one once) at every Mach number of
+    /// `machs`, all of them independent, on the machine's cores.
     pub fn solve(
         case: &Case,
         model: &ModalModel,
         machs: &[f64],
         methods: &[LinearAero],
     ) -> LinearSolutions {
+        // Each method once, in the order given.
         let mut methods = methods.to_vec();
-        methods.dedup();
+        let mut seen = Vec::new();
+        methods.retain(|m| {
+            let new = !seen.contains(m);
+            seen.push(*m);
+            new
+        });
         let jobs: Vec<(LinearAero, f64)> = methods
             .iter()
             .flat_map(|&a| machs.iter().map(move |&m| (a, m)))

@@ -42,33 +42,31 @@ fn mach_plots(
     o: &MachOutcome,
     e: &crate::output::BoundaryEntry,
 ) -> Result<()> {
-    {
+    write_file(
+        out,
+        &format!("plots/damping-mach-{:.4}.svg", o.mach),
+        &damping_plot(case, o, e.q_flutter_pa),
+    )?;
+    // Time histories of the bracketing runs (or of every run if not converged).
+    let mut picked: Vec<&(RunRecord, RunFit)> = match e.q_bracket_pa {
+        Some([lo, hi]) => o
+            .runs
+            .iter()
+            .filter(|(r, _)| r.spec.q_pa == lo || r.spec.q_pa == hi)
+            .collect(),
+        None => o.runs.iter().collect(),
+    };
+    picked.sort_by(|a, b| a.0.spec.q_pa.total_cmp(&b.0.spec.q_pa));
+    if !picked.is_empty() {
+        let title = format!(
+            "{}: time histories at Mach {} (bracketing runs)",
+            case.name, o.mach
+        );
         write_file(
             out,
-            &format!("plots/damping-mach-{:.4}.svg", o.mach),
-            &damping_plot(case, o, e.q_flutter_pa),
+            &format!("plots/history-mach-{:.4}.svg", o.mach),
+            &history_figure(&title, &picked),
         )?;
-        // Time histories of the bracketing runs (or of every run if not converged).
-        let mut picked: Vec<&(RunRecord, RunFit)> = match e.q_bracket_pa {
-            Some([lo, hi]) => o
-                .runs
-                .iter()
-                .filter(|(r, _)| r.spec.q_pa == lo || r.spec.q_pa == hi)
-                .collect(),
-            None => o.runs.iter().collect(),
-        };
-        picked.sort_by(|a, b| a.0.spec.q_pa.total_cmp(&b.0.spec.q_pa));
-        if !picked.is_empty() {
-            let title = format!(
-                "{}: time histories at Mach {} (bracketing runs)",
-                case.name, o.mach
-            );
-            write_file(
-                out,
-                &format!("plots/history-mach-{:.4}.svg", o.mach),
-                &history_figure(&title, &picked),
-            )?;
-        }
     }
     Ok(())
 }

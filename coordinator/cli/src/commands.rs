@@ -434,8 +434,6 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         methods.extend(flutter_coordinator::linear::hint_methods(aero));
     }
     methods.push(linear);
-    methods.sort_by_key(|m| m.name());
-    methods.dedup();
     let out = a
         .out
         .clone()

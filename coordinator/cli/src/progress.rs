@@ -1,7 +1,7 @@
 //! Live progress on standard error for long commands: one status line rewritten in
 //! place, shown only when standard error is a terminal and the command is not writing
 //! JSON (piped or `--json`: nothing from here). The engine tells of its steps through
-//! observers (`SteadyObserver`, `StaticObserver`); what is shown is decided here.
+//! closures of `SteadyProgress` and `StaticProgress`; what is shown is decided here.
 
 use flutter_engine::aero::tsd::SteadyProgress;
 use flutter_engine::aeroelastic::tsd::StaticProgress;

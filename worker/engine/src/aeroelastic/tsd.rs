@@ -14,7 +14,7 @@
 
 use super::{Emitter, RunContext, RunEnd, RunError, Sink, SurfaceSnapshot};
 use crate::aero::tsd::{
-    GridSpec, Loads, Solver, SteadyObserver, SteadyReport, SurfaceMotion, TsdConfig, TsdError,
+    GridSpec, Loads, Solver, SteadyProgress, SteadyReport, SurfaceMotion, TsdConfig, TsdError,
 };
 use crate::structure::integrate::{StateTransition, StateTransitionState};
 use crate::structure::ModalModel;
@@ -77,7 +77,7 @@ impl SteadyCache {
         if let Some(f) = self.inner.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return Ok(f);
         }
-        let flow = Arc::new(solve_steady(case, solver, &mut ())?);
+        let flow = Arc::new(solve_steady(case, solver, &mut |_| {})?);
         if let Ok(mut m) = self.inner.lock() {
             return Ok(m.entry(key).or_insert(flow).clone());
         }
@@ -103,7 +103,7 @@ impl SteadyCache {
 fn solve_steady(
     case: &Case,
     solver: &mut Solver,
-    observer: &mut dyn SteadyObserver,
+    observer: &mut dyn FnMut(&SteadyProgress),
 ) -> Result<SteadyFlow, TsdError> {
     let report = solver.steady_observed(
         case.tsd.steady_max_steps,
@@ -121,7 +121,7 @@ fn solve_steady(
 /// The steady (static rigid) flow of `case` at the Mach number and time step of
 /// `spec`, computed exactly as a run of `spec` computes it when its cache lacks it.
 pub fn steady_flow(case: &Case, spec: &RunSpec, threads: usize) -> Result<SteadyFlow, RunError> {
-    steady_flow_observed(case, spec, threads, &mut ())
+    steady_flow_observed(case, spec, threads, &mut |_| {})
 }
 
 /// As [`steady_flow`], telling `observer` of every step of the solution.
@@ -129,7 +129,7 @@ pub fn steady_flow_observed(
     case: &Case,
     spec: &RunSpec,
     threads: usize,
-    observer: &mut dyn SteadyObserver,
+    observer: &mut dyn FnMut(&SteadyProgress),
 ) -> Result<SteadyFlow, RunError> {
     let mut cfg = solver_config(case, spec, threads)?;
     cfg.subiterations = 1;
@@ -301,7 +301,7 @@ impl WingModes {
 }
 
 /// Where the static aeroelastic iteration stands after one outer iteration, for a
-/// caller that shows progress ([`StaticObserver`]).
+/// caller that shows progress ([`static_aeroelastic_observed`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StaticProgress {
     /// Outer iterations done, this one included (1, 2, ...).
@@ -315,22 +315,6 @@ pub struct StaticProgress {
     pub target: f64,
 }
 
-/// Told after every outer iteration of [`static_aeroelastic_observed`]; it only
-/// watches. `()` watches nothing.
-pub trait StaticObserver {
-    fn iteration(&mut self, progress: &StaticProgress);
-}
-
-impl StaticObserver for () {
-    fn iteration(&mut self, _: &StaticProgress) {}
-}
-
-impl<F: FnMut(&StaticProgress)> StaticObserver for F {
-    fn iteration(&mut self, progress: &StaticProgress) {
-        self(progress)
-    }
-}
-
 /// The static aeroelastic state at dynamic pressure `q_pa` (Eq. 32), by fixed-point
 /// iteration K q = Q F(q) on the flowfield held in `solver`. Returns q and the
 /// iterations used; the solver is left in the converged static state.
@@ -341,17 +325,18 @@ pub fn static_aeroelastic(
     q_pa: f64,
     velocity_m_s: f64,
 ) -> Result<StaticState, RunError> {
-    static_aeroelastic_observed(solver, model, modes, q_pa, velocity_m_s, &mut ())
+    static_aeroelastic_observed(solver, model, modes, q_pa, velocity_m_s, &mut |_| {})
 }
 
-/// As [`static_aeroelastic`], telling `observer` of every outer iteration.
+/// As [`static_aeroelastic`], telling `observer` of every outer iteration (it only
+/// watches).
 pub fn static_aeroelastic_observed(
     solver: &mut Solver,
     model: &ModalModel,
     modes: &WingModes,
     q_pa: f64,
     velocity_m_s: f64,
-    observer: &mut dyn StaticObserver,
+    observer: &mut dyn FnMut(&StaticProgress),
 ) -> Result<StaticState, RunError> {
     let nm = model.mode_count();
     let mut q = vec![0.0; nm];
@@ -398,7 +383,7 @@ pub fn static_aeroelastic_observed(
         history.push(change);
         q_history.push(q.clone());
         let target = STATIC_TOL * size.max(1e-6);
-        observer.iteration(&StaticProgress {
+        observer(&StaticProgress {
             iteration: it + 1,
             max_iterations: STATIC_MAX_ITER,
             change,

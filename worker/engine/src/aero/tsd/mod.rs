@@ -131,7 +131,7 @@ pub use forced::{ForcedMotion, ForcedResult, ForcedSpec, Harmonic};
 pub use grid::{Axis, Grid, GridSpec};
 pub use loads::{upper_shock_position, Loads};
 pub use solver::{Solver, StepInfo, SurfaceMotion, WingPoint};
-pub use steady::{SteadyObserver, SteadyProgress, SteadyReport};
+pub use steady::{SteadyProgress, SteadyReport};
 
 use flutter_proto::case::{Planform, Section};
 

@@ -38,7 +38,7 @@ pub struct SteadyReport {
 }
 
 /// Where a steady solution stands after one of its steps, for a caller that shows
-/// progress ([`SteadyObserver`]). Residuals are RMS of phi_t in c_r / U units.
+/// progress ([`Solver::steady_observed`]). Residuals are RMS of phi_t in c_r / U units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SteadyProgress {
     /// Steps taken so far, this one included (1, 2, ...: one more at every call).
@@ -59,22 +59,6 @@ pub struct SteadyProgress {
     pub tolerance: f64,
 }
 
-/// Told after every step of a steady solution ([`Solver::steady_observed`]); it
-/// only watches (the solution is the same with any observer). `()` watches nothing.
-pub trait SteadyObserver {
-    fn step(&mut self, progress: &SteadyProgress);
-}
-
-impl SteadyObserver for () {
-    fn step(&mut self, _: &SteadyProgress) {}
-}
-
-impl<F: FnMut(&SteadyProgress)> SteadyObserver for F {
-    fn step(&mut self, progress: &SteadyProgress) {
-        self(progress)
-    }
-}
-
 /// The residual history of a steady solution as it grows, telling the observer of
 /// every step.
 struct Trace<'a> {
@@ -82,7 +66,7 @@ struct Trace<'a> {
     max_steps: usize,
     tolerance: f64,
     tested: Option<f64>,
-    observer: &'a mut dyn SteadyObserver,
+    observer: &'a mut dyn FnMut(&SteadyProgress),
 }
 
 impl Trace<'_> {
@@ -97,7 +81,7 @@ impl Trace<'_> {
         if tested {
             self.tested = Some(residual);
         }
-        self.observer.step(&SteadyProgress {
+        (self.observer)(&SteadyProgress {
             steps: self.residuals.len(),
             max_steps: self.max_steps,
             residual,
@@ -154,18 +138,19 @@ impl Solver {
         tol: f64,
         reference: f64,
     ) -> Result<SteadyReport, TsdError> {
-        self.steady_observed(max_steps, tol, reference, &mut ())
+        self.steady_observed(max_steps, tol, reference, &mut |_| {})
     }
 
     /// As [`Solver::steady_with_reference`], telling `observer` of every step (its
     /// step counts rise by one at each call; the last call's residual is the last of
-    /// the returned history).
+    /// the returned history). The observer only watches: the solution is the same
+    /// whatever it does.
     pub fn steady_observed(
         &mut self,
         max_steps: usize,
         tol: f64,
         reference: f64,
-        observer: &mut dyn SteadyObserver,
+        observer: &mut dyn FnMut(&SteadyProgress),
     ) -> Result<SteadyReport, TsdError> {
         if !(reference.is_finite() && reference >= 0.0) {
             return Err(TsdError::Config {
