@@ -12,7 +12,7 @@
 //!   histories / plots / the F06 summary.
 //! * [`dashboard`]: the live web dashboard of `--http`.
 //!
-//! No command-line types live here (the `flutter` binary, coordinator/cli, owns clap)
+//! No command-line types live here (the `flutter` binary, cli/, owns clap)
 //! and nothing here depends on the worker crate.
 
 pub mod atomic;

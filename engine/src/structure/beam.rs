@@ -524,7 +524,7 @@ pub(crate) mod tests {
     use nalgebra::{Matrix6, Vector6};
     use std::path::Path;
 
-    pub(crate) const GOLAND: &str = include_str!("../../../../cases/goland.toml");
+    pub(crate) const GOLAND: &str = include_str!("../../../cases/goland.toml");
 
     pub(crate) fn goland() -> (Planform, BeamStructure) {
         let case = Case::from_toml_str(GOLAND, "goland.toml", Path::new(".")).unwrap();

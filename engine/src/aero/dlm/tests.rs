@@ -341,7 +341,7 @@ fn small_k_tends_to_the_vortex_lattice() {
 }
 
 fn goland() -> (flutter_proto::Case, ModalModel) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/goland.toml");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/goland.toml");
     let case = flutter_proto::Case::from_file(&path).unwrap();
     let model = crate::structure::modal_model(&case).unwrap();
     (case, model)
@@ -400,7 +400,7 @@ fn agard_445_6_flutter_speed_index_against_experiment() {
     // values measured 2026-12-16; 1e-4 relative: round-off of the LU and the Brent
     // stop only).
     let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/agard-445.6.toml");
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/agard-445.6.toml");
     let case = flutter_proto::Case::from_file(&path).unwrap();
     let model = crate::structure::modal_model(&case).unwrap();
     let range = (case.sweep.q_min_pa, case.sweep.q_max_pa);

@@ -578,7 +578,7 @@ mod tests {
     use super::*;
     use flutter_proto::EarlyStop;
 
-    const GOLAND: &str = include_str!("../../../../cases/goland.toml");
+    const GOLAND: &str = include_str!("../../../cases/goland.toml");
 
     fn case() -> Case {
         Case::from_toml_str(GOLAND, "goland.toml", std::path::Path::new(".")).unwrap()

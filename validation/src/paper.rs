@@ -805,7 +805,7 @@ mod tests {
     #[test]
     fn shock_motion_table_follows_the_sonic_crossing() {
         let case =
-            Case::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/goland.toml"))
+            Case::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/goland.toml"))
                 .expect("cases/goland.toml");
         let model = modal_model(&case).unwrap();
         let spec = run_spec(&case, &model, 0.5, 5000.0, AeroModel::Strip).unwrap();

@@ -18,7 +18,7 @@ fn median(mut v: Vec<Duration>) -> Duration {
 }
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for (file, mach, velocity) in [
         ("cases/goland.toml", 0.5, None),
         ("cases/agard-445.6.toml", 0.901, Some(296.69)),

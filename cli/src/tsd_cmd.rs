@@ -664,7 +664,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("tsd-cmd-test-{}", std::process::id()));
         let case = PathBuf::from(concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../cases/goland-transonic.toml"
+            "/../cases/goland-transonic.toml"
         ));
         let mut a = SteadyArgs {
             flow: FlowArgs {
@@ -730,7 +730,7 @@ mod tests {
             flow: FlowArgs {
                 case: PathBuf::from(concat!(
                     env!("CARGO_MANIFEST_DIR"),
-                    "/../../cases/goland-transonic.toml"
+                    "/../cases/goland-transonic.toml"
                 )),
                 mach: 0.3,
                 alpha: Some(0.0),
@@ -772,7 +772,7 @@ mod tests {
             flow: FlowArgs {
                 case: PathBuf::from(concat!(
                     env!("CARGO_MANIFEST_DIR"),
-                    "/../../cases/goland-transonic.toml"
+                    "/../cases/goland-transonic.toml"
                 )),
                 mach: 0.9,
                 alpha: Some(1.0),

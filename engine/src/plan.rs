@@ -211,7 +211,7 @@ mod tests {
     /// the error's `source`, which an error chain (anyhow) would print a second time.
     #[test]
     fn an_unmatched_point_names_mach_q_and_the_reason_once() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/goland-isa.toml");
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../cases/goland-isa.toml");
         let case = Case::from_file(path).expect("cases/goland-isa.toml");
         // p = 2 Q / (gamma M^2) = 635 kPa: deeper than the table's -2 km.
         let e = flight_condition(&case, 0.3, 40_000.0).unwrap_err();

@@ -779,7 +779,7 @@ fn transonic_wing_shock_is_grid_converged() {
 /// 21.96 in, tip 14.496 in, semispan 30 in, tip leading edge at x = 31.866 in), NACA
 /// 65A004 section from the tabulated half thickness.
 fn agard_445_6() -> (Planform, Section) {
-    let text = include_str!("../../../../../cases/data/agard-445.6/naca65a004.csv");
+    let text = include_str!("../../../../cases/data/agard-445.6/naca65a004.csv");
     let pts: Vec<(f64, f64)> = text
         .lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with("x_c"))

@@ -29,7 +29,7 @@ fn rect() -> Planform {
 
 fn case_file(name: &str) -> Case {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../cases")
+        .join("../cases")
         .join(name);
     Case::from_file(&p).unwrap_or_else(|e| panic!("{e}"))
 }
