@@ -20,6 +20,14 @@ impl AeroModel {
             AeroModel::Tsd => "tsd",
         }
     }
+
+    /// The Mach numbers this model is valid for.
+    pub fn mach_range(self) -> crate::limits::MachRange {
+        match self {
+            AeroModel::Strip => crate::limits::MachRange::STRIP,
+            AeroModel::Tsd => crate::limits::MachRange::TSD,
+        }
+    }
 }
 
 impl std::str::FromStr for AeroModel {

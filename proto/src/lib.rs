@@ -7,6 +7,8 @@
 //! * [`wire`], [`codec`], [`keys`]: the bus messages, their versioned binary codec
 //!   (header, limits, typed errors) and the Zenoh key-expression layout.
 //! * [`record`]: a finished run's record and the coordinator's journal framing.
+//! * [`limits`]: every size, count and range limit, and each method's Mach range,
+//!   stated once.
 //! * [`digest`]: the checksums (FNV-1a 64, CRC-32), each written once.
 //! * [`complaints`]: rate-limited, counted warnings about refused messages (both ends
 //!   of the bus use it).
@@ -21,6 +23,7 @@ pub mod complaints;
 pub mod digest;
 pub mod job;
 pub mod keys;
+pub mod limits;
 pub mod record;
 pub mod wire;
 

@@ -64,7 +64,7 @@ pub mod limits {
     /// theory and the doublet lattice refuse M >= 1 themselves, `plan::check_mach` in
     /// the engine). The one statement of the bound, used through [`crate::case::Mach`]
     /// by case files, bus messages and the command line.
-    pub const MAX_MACH: f64 = 1.2;
+    pub const MAX_MACH: f64 = crate::limits::MAX_MACH;
     /// Highest dynamic pressure of a run, Pa.
     pub const MAX_Q_PA: f64 = 1e9;
 }

@@ -1,0 +1,167 @@
+//! Every size, count and range limit of the service, each stated once: what a case file
+//! may ask for, what a bus message may carry, and which Mach numbers each aerodynamic
+//! method takes. The case check, the codec's `validate()`s, the engine and the command
+//! line all read them from here.
+//!
+//! This module imports nothing (so it sits below every other module of the crate).
+
+/// Largest encoded message, bytes (header included).
+pub const MAX_MESSAGE_BYTES: usize = 32 * 1024 * 1024;
+/// Most samples in one sample batch of the bus.
+pub const MAX_BATCH_SAMPLES: usize = 8192;
+/// Most beam elements of a case.
+pub const MAX_ELEMENTS: usize = 2000;
+/// Most modes kept (of a case, and of a run on the bus).
+pub const MAX_MODES: usize = 50;
+/// Most Mach numbers in a sweep.
+pub const MAX_MACHS: usize = 200;
+/// Most time steps of one run.
+pub const MAX_STEPS: u64 = 10_000_000;
+/// Most points in a mode table.
+pub const MAX_TABLE_POINTS: usize = 20_000;
+/// Most flutter-point runs per Mach number.
+pub const MAX_RUNS_PER_MACH: usize = 200;
+/// Most steps of a steady solution (a case's `[tsd]` steady steps, and the residuals of
+/// a steady report on the bus).
+pub const MAX_STEADY_STEPS: usize = 1_000_000;
+/// Longest free text (reasons, notes, host names), bytes.
+pub const MAX_TEXT: usize = 4096;
+/// Most entries in a list of a monitor view or a sweep status.
+pub const MAX_LIST: usize = 10_000;
+/// Largest sample stride.
+pub const MAX_STRIDE: u32 = 10_000;
+/// Largest generalised coordinate or velocity of an initial condition.
+pub const MAX_INITIAL: f64 = 1e3;
+/// Longest claim long-poll, ms.
+pub const MAX_WAIT_MS: u32 = 600_000;
+/// Most compute slots a worker may announce.
+pub const MAX_SLOTS: u32 = 4096;
+/// Most attempts of one job.
+pub const MAX_ATTEMPT: u32 = 1000;
+/// Most wing points of one surface frame (the "fine" TSD mesh has 59 x 24 = 1416; at
+/// 28 bytes a point the limit is a 1.8 MB frame).
+pub const MAX_SURFACE_POINTS: usize = 65_536;
+/// Largest steady flow state, bytes. The paper mesh's state is 1.23 MB (coarse:
+/// 0.43 MB); the limit leaves room under [`MAX_MESSAGE_BYTES`] for the rest of the
+/// frame.
+pub const MAX_STEADY_STATE_BYTES: usize = 24 * 1024 * 1024;
+/// Longest delay a steady-flow `Wait` reply may ask for, ms.
+pub const MAX_STEADY_RETRY_MS: u32 = 60_000;
+/// Highest dynamic pressure of a run, Pa.
+pub const MAX_Q_PA: f64 = 1e9;
+/// Largest angle of attack (and tip twist), degrees: small-disturbance theory. The
+/// case, the TSD solver's configuration and the command line's `--alpha` all take
+/// |alpha| up to this.
+pub const MAX_ALPHA_DEG: f64 = 10.0;
+/// Highest free-stream Mach number this build flies: the TSD solver's low supersonic
+/// limit ([`MachRange::TSD`]). Case files, bus messages and the command line bound every
+/// Mach number by it (through `case::Mach`); each method's own range is a
+/// [`MachRange`].
+pub const MAX_MACH: f64 = 1.2;
+
+/// The Mach numbers one aerodynamic method is valid for: the one statement of each
+/// method's range. A refusal names the interval and the method's reason.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MachRange {
+    /// Lowest Mach number.
+    pub min: f64,
+    /// Whether [`MachRange::min`] itself is in the range.
+    pub min_included: bool,
+    /// Highest Mach number.
+    pub max: f64,
+    /// Whether [`MachRange::max`] itself is in the range.
+    pub max_included: bool,
+    /// Why the range ends where it does (the method and its theory), for refusals.
+    pub why: &'static str,
+}
+
+impl MachRange {
+    /// Theodorsen strip theory with Prandtl-Glauert: subsonic, [0, 1).
+    pub const STRIP: MachRange = MachRange {
+        min: 0.0,
+        min_included: true,
+        max: 1.0,
+        max_included: false,
+        why: "strip theory (Theodorsen with Prandtl-Glauert) is a subsonic method",
+    };
+    /// The doublet-lattice method: subsonic, [0, 1).
+    pub const DLM: MachRange = MachRange {
+        min: 0.0,
+        min_included: true,
+        max: 1.0,
+        max_included: false,
+        why: "the doublet-lattice method is a subsonic method",
+    };
+    /// The transonic small-disturbance solver: a compressible free stream up to the
+    /// low supersonic limit, (0, [`MAX_MACH`]]. M = 0 is refused: the solver's scaling
+    /// and far field are those of a compressible stream.
+    pub const TSD: MachRange = MachRange {
+        min: 0.0,
+        min_included: false,
+        max: MAX_MACH,
+        max_included: true,
+        why: "TSD is a small-disturbance theory of a compressible stream; M = 0 and M > 1.2 are outside it",
+    };
+
+    /// Whether `m` (finite) lies in the range.
+    pub fn contains(&self, m: f64) -> bool {
+        m.is_finite()
+            && (if self.min_included {
+                m >= self.min
+            } else {
+                m > self.min
+            })
+            && (if self.max_included {
+                m <= self.max
+            } else {
+                m < self.max
+            })
+    }
+
+    /// `Ok` if `m` is in the range, else the reason: "must lie in [0, 1): <why>".
+    pub fn check(&self, m: f64) -> Result<(), String> {
+        if self.contains(m) {
+            Ok(())
+        } else {
+            Err(format!("must lie in {}: {}", self.interval(), self.why))
+        }
+    }
+
+    /// The range in interval notation, e.g. "[0, 1)" or "(0, 1.2]".
+    pub fn interval(&self) -> String {
+        format!(
+            "{}{}, {}{}",
+            if self.min_included { '[' } else { '(' },
+            self.min,
+            self.max,
+            if self.max_included { ']' } else { ')' }
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ends of each method's range, either side, and non-finite values.
+    #[test]
+    fn each_method_takes_its_interval_and_names_it() {
+        assert!(MachRange::STRIP.contains(0.0) && MachRange::STRIP.contains(0.999));
+        assert!(!MachRange::STRIP.contains(1.0) && !MachRange::STRIP.contains(-0.01));
+        assert!(MachRange::DLM.contains(0.0) && !MachRange::DLM.contains(1.0));
+        assert!(!MachRange::TSD.contains(0.0) && MachRange::TSD.contains(1e-3));
+        assert!(MachRange::TSD.contains(MAX_MACH) && !MachRange::TSD.contains(1.2001));
+        for r in [MachRange::STRIP, MachRange::DLM, MachRange::TSD] {
+            assert!(!r.contains(f64::NAN) && !r.contains(f64::INFINITY));
+        }
+        let e = MachRange::STRIP.check(1.0).unwrap_err();
+        assert_eq!(
+            e,
+            "must lie in [0, 1): strip theory (Theodorsen with Prandtl-Glauert) is a subsonic method"
+        );
+        assert!(MachRange::TSD
+            .check(0.0)
+            .unwrap_err()
+            .starts_with("must lie in (0, 1.2]: "));
+    }
+}
