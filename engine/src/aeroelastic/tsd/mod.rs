@@ -1,0 +1,191 @@
+//! The coupled transonic run (seed paper sections III-IV): the TSD flow solver and the
+//! modal structure advanced together, step by step.
+//!
+//! Procedure, as the paper's: (1) the static rigid flow at the Mach number, computed
+//! once and kept in a [`SteadyCache`]; (2) at the run's Q, the static aeroelastic state
+//! (Eq. 32) by iteration on the flowfield; (3) the dynamic run from that state plus the
+//! initial modal deflection and velocity.
+//!
+//! Coupling per step (CAP-TSD lineage): the structure predicts its state at n+1 with
+//! the exact state-transition predictor from F_n and F_{n-1}; the surface condition
+//! (Eq. 29-31) is slope = rigid + sum_i phi_i' q_i*, velocity = sum_i phi_i q_i* ' / U
+//! (nondimensional in c_r, c_r/U); the flow takes its step; the generalised forces
+//! F_{n+1} = Q Phi^T A dCp (Eq. 25) correct the structure.
+//!
+//! The work is in three files: `steady` (the steady rigid flow and its process-wide
+//! cache), `static_state` (the static aeroelastic state, Eq. 32) and `coupled` (the
+//! dynamic run). This module holds what they share: the flow configuration of a case,
+//! the solver restarted from the steady flow, the modes sampled at the wing points and
+//! the mapping of the solver's errors.
+
+mod coupled;
+mod static_state;
+mod steady;
+#[cfg(test)]
+mod test_case;
+
+pub(crate) use coupled::run;
+pub use coupled::{
+    flow_with_structure_held, CoupledRun, DYNAMIC_SUBITERATIONS, FLOW_FAILURE_AMPLITUDE_RATIO,
+};
+pub use static_state::{
+    static_aeroelastic, static_aeroelastic_observed, StaticProgress, StaticState,
+};
+pub use steady::{
+    check_steady_flow, steady_flow, steady_flow_observed, SteadyCache, SteadyFlow, SteadyKey,
+};
+
+use super::{RunContext, RunError};
+use crate::aero::tsd::{GridSpec, Solver, SurfaceMotion, TsdConfig, TsdError};
+use crate::structure::ModalModel;
+use flutter_proto::{Case, RunSpec};
+
+/// The flow configuration of a case at `mach`: mesh, geometry, gas (the solver's
+/// default time step and one thread). Every TSD flow of a case starts here: the
+/// coupled run ([`solver_config`]), the steady flow, and `flutter steady`/`forced`,
+/// which then apply their command-line overrides.
+pub fn flow_config(case: &Case, mach: f64) -> Result<TsdConfig, RunError> {
+    let grid =
+        GridSpec::by_name(case.tsd.grid.name()).map_err(|e| RunError::Aero(e.to_string()))?;
+    let mut cfg = TsdConfig::new(
+        mach,
+        case.planform.clone(),
+        case.section.clone(),
+        case.flow.alpha_deg,
+    );
+    cfg.gamma = case.flow.gamma;
+    cfg.cross_terms = case.tsd.cross_terms;
+    cfg.grid = grid;
+    Ok(cfg)
+}
+
+/// The solver configuration of a case at a run's Mach number and time step.
+pub fn solver_config(case: &Case, spec: &RunSpec, threads: usize) -> Result<TsdConfig, RunError> {
+    let mut cfg = flow_config(case, spec.mach)?;
+    cfg.dt = spec.dt_s * spec.velocity_m_s / case.planform.root_chord_m;
+    cfg.threads = threads.max(1);
+    Ok(cfg)
+}
+
+/// A solver at the run's conditions, restarted from the cached steady flow.
+pub fn prepared_solver(
+    case: &Case,
+    spec: &RunSpec,
+    ctx: &RunContext,
+    subiterations: usize,
+) -> Result<Solver, RunError> {
+    let mut cfg = solver_config(case, spec, ctx.threads)?;
+    cfg.subiterations = 1;
+    let mut solver = Solver::new(cfg.clone()).map_err(|e| RunError::Aero(e.to_string()))?;
+    // The steady flow is a property of the Mach number and the mesh, not of the time
+    // step; it is cached under the Mach number and restored into this solver.
+    let flow = ctx
+        .steady
+        .get_or_compute(SteadyKey::new(case, spec.mach), case, &mut solver)
+        .map_err(|e| steady_err(e, "the steady (rigid) flow"))?;
+    let mut cfg_dyn = cfg;
+    cfg_dyn.subiterations = subiterations;
+    let mut solver = Solver::new(cfg_dyn).map_err(|e| RunError::Aero(e.to_string()))?;
+    solver
+        .restore_state(&flow.state)
+        .map_err(|e| RunError::Aero(format!("restarting from the steady flow: {e}")))?;
+    Ok(solver)
+}
+
+fn tsd_err(e: TsdError, step: u64, dt_s: f64) -> RunError {
+    match e {
+        // The solver counts its steps from the start of the steady solution; the run's
+        // step is the one that matters to the user, the solver's is kept for debugging.
+        TsdError::Diverged {
+            step: solver_step,
+            i,
+            j,
+            k,
+            what,
+            value,
+        } => RunError::Diverged {
+            step,
+            t_s: step as f64 * dt_s,
+            reason: format!(
+                "TSD flow diverged at node (i, j, k) = ({i}, {j}, {k}): {what} = {value:.4} \
+                 (flow-solver step {solver_step}, counted from the start of the steady solution)"
+            ),
+        },
+        other => RunError::Aero(other.to_string()),
+    }
+}
+
+/// A divergence of the flow before the structure has moved (the steady rigid flow,
+/// the first static iteration): a flow failure at run step 0 (issue 14).
+fn steady_err(e: TsdError, phase: &str) -> RunError {
+    match e {
+        TsdError::Diverged {
+            step,
+            i,
+            j,
+            k,
+            what,
+            value,
+        } => RunError::FlowFailed {
+            step: 0,
+            t_s: 0.0,
+            node: [i as u32, j as u32, k as u32],
+            cause: format!(
+                "{phase} diverged before the structure moved: {what} = {value:.4} at node \
+                 (i, j, k) = ({i}, {j}, {k}), flow-solver step {step}"
+            ),
+        },
+        other => RunError::Aero(other.to_string()),
+    }
+}
+
+/// Modal data sampled at the solver's wing points.
+#[derive(Debug, Clone)]
+pub struct WingModes {
+    /// w[m * n + p]: deflection, m per unit q.
+    w: Vec<f64>,
+    /// s[m * n + p]: slope dw/dx.
+    s: Vec<f64>,
+    n_points: usize,
+}
+
+impl WingModes {
+    /// Samples the modes of `model` at the wing points of `solver`.
+    pub fn sample(solver: &Solver, model: &ModalModel) -> WingModes {
+        let (w, s) = solver.sample_modes(model.shapes.as_ref());
+        WingModes {
+            w,
+            s,
+            n_points: solver.wing_points().len(),
+        }
+    }
+
+    /// Elastic deflection sum_i phi_i q_i per wing point, m, into `out`.
+    pub fn deflection(&self, q: &[f64], out: &mut Vec<f64>) {
+        let n = self.n_points;
+        out.clear();
+        out.resize(n, 0.0);
+        for (m, qm) in q.iter().enumerate() {
+            for (o, w) in out.iter_mut().zip(&self.w[m * n..(m + 1) * n]) {
+                *o += w * qm;
+            }
+        }
+    }
+
+    /// Writes the surface condition of modal state (q, qdot) into `motion`.
+    fn surface(&self, q: &[f64], qdot: &[f64], velocity_m_s: f64, motion: &mut SurfaceMotion) {
+        let n = self.n_points;
+        for p in 0..n {
+            let (mut slope, mut vel) = (0.0, 0.0);
+            for (m, (qm, vm)) in q.iter().zip(qdot).enumerate() {
+                slope += self.s[m * n + p] * qm;
+                vel += self.w[m * n + p] * vm;
+            }
+            let vel = vel / velocity_m_s;
+            motion.slope_upper[p] = slope;
+            motion.slope_lower[p] = slope;
+            motion.velocity_upper[p] = vel;
+            motion.velocity_lower[p] = vel;
+        }
+    }
+}
