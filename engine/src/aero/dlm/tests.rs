@@ -399,8 +399,7 @@ fn agard_445_6_flutter_speed_index_against_experiment() {
     // Tolerance: 3 % up to M 0.901, 8 % at 0.96. Golden regression of Q_f (stored
     // values measured 2026-12-16; 1e-4 relative: round-off of the LU and the Brent
     // stop only).
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/agard-445.6.toml");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/agard-445.6.toml");
     let case = flutter_proto::Case::from_file(&path).unwrap();
     let model = crate::structure::modal_model(&case).unwrap();
     let range = (case.sweep.q_min_pa, case.sweep.q_max_pa);
