@@ -212,6 +212,97 @@ impl TsdConfig {
             far_field: FarField::NonReflecting,
         }
     }
+
+    /// Checks the configuration before anything is built: the Mach number, the gas,
+    /// the time step, the incidence and twist, the subiterations and the planform. The
+    /// one check of a TSD configuration ([`Solver::new`] starts with it).
+    pub fn check(&self) -> Result<(), TsdError> {
+        let m = self.mach;
+        if !m.is_finite() || m <= 0.0 {
+            return Err(cfg_err(
+                "mach",
+                m,
+                "must be a finite Mach number above zero",
+            ));
+        }
+        if m > MAX_MACH {
+            return Err(cfg_err(
+                "mach",
+                m,
+                &format!(
+                    "TSD is a small-disturbance theory; M > {} is outside it (0 < M <= {})",
+                    MAX_MACH, MAX_MACH
+                ),
+            ));
+        }
+        if !(self.gamma.is_finite() && self.gamma > 1.0 && self.gamma <= 3.0) {
+            return Err(cfg_err(
+                "gamma",
+                self.gamma,
+                "ratio of specific heats must lie in (1, 3]",
+            ));
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 5.0) {
+            return Err(cfg_err(
+                "dt",
+                self.dt,
+                "nondimensional time step must lie in (0, 5]",
+            ));
+        }
+        if !self.alpha_deg.is_finite() || self.alpha_deg.abs() > 20.0 {
+            return Err(cfg_err(
+                "alpha_deg",
+                self.alpha_deg,
+                "must be finite, |alpha| <= 20 deg",
+            ));
+        }
+        if !self.twist_tip_deg.is_finite() || self.twist_tip_deg.abs() > 20.0 {
+            return Err(cfg_err(
+                "twist_tip_deg",
+                self.twist_tip_deg,
+                "must be finite, |twist| <= 20 deg",
+            ));
+        }
+        if self.subiterations == 0 || self.subiterations > 50 {
+            return Err(cfg_err(
+                "subiterations",
+                self.subiterations,
+                "must be 1 to 50",
+            ));
+        }
+        let pf = &self.planform;
+        finite_pos("planform.root_chord_m", pf.root_chord_m)?;
+        if !self.two_d {
+            finite_pos("planform.tip_chord_m", pf.tip_chord_m)?;
+            finite_pos("planform.semispan_m", pf.semispan_m)?;
+            if !pf.leading_edge_sweep_deg.is_finite() || pf.leading_edge_sweep_deg.abs() > 75.0 {
+                return Err(cfg_err(
+                    "planform.leading_edge_sweep_deg",
+                    pf.leading_edge_sweep_deg,
+                    "must be finite, |sweep| <= 75 deg",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A configuration error of `field` = `value`.
+fn cfg_err(field: &'static str, value: impl std::fmt::Display, reason: &str) -> TsdError {
+    TsdError::Config {
+        field,
+        value: value.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// `Ok` if `v` is finite and positive, else the configuration error of `field`.
+fn finite_pos(field: &'static str, v: f64) -> Result<(), TsdError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(cfg_err(field, v, "must be finite and positive"))
+    }
 }
 
 /// Errors of the TSD solver.

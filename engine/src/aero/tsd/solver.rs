@@ -2,7 +2,7 @@
 
 use super::grid::Grid;
 use super::sweeps::{Eo, Levels, PlaneStat, Stencil, Tri};
-use super::{geometry, TsdConfig, TsdError};
+use super::{cfg_err, geometry, TsdConfig, TsdError};
 use rayon::prelude::*;
 
 /// Newmark weight of the new and old levels in the spatial operator.
@@ -144,22 +144,6 @@ pub struct Solver {
     pool: Option<rayon::ThreadPool>,
 }
 
-fn cfg_err(field: &'static str, value: impl std::fmt::Display, reason: &str) -> TsdError {
-    TsdError::Config {
-        field,
-        value: value.to_string(),
-        reason: reason.to_string(),
-    }
-}
-
-fn finite_pos(field: &'static str, v: f64) -> Result<(), TsdError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(cfg_err(field, v, "must be finite and positive"))
-    }
-}
-
 /// The factored eta operator (every interior xi plane) and the zeta operators of the
 /// open and the cut columns, for time step `dt` (c_r / U). With the non-reflecting far
 /// field, the phi_t part of the boundary flux -M (phi_t + phi_x) adds dt / (2 M w) to
@@ -232,90 +216,32 @@ fn factored_operators(
     (tri_eta, tri_z_open, tri_z_cut)
 }
 
-impl Solver {
-    /// Builds a solver at rest (phi = 0, the free stream) for the configuration.
-    pub fn new(cfg: TsdConfig) -> Result<Self, TsdError> {
-        let m = cfg.mach;
-        if !m.is_finite() || m <= 0.0 {
-            return Err(cfg_err(
-                "mach",
-                m,
-                "must be a finite Mach number above zero",
-            ));
-        }
-        if m > super::MAX_MACH {
-            return Err(cfg_err(
-                "mach",
-                m,
-                &format!(
-                    "TSD is a small-disturbance theory; M > {} is outside it (0 < M <= {})",
-                    super::MAX_MACH,
-                    super::MAX_MACH
-                ),
-            ));
-        }
-        if !(cfg.gamma.is_finite() && cfg.gamma > 1.0 && cfg.gamma <= 3.0) {
-            return Err(cfg_err(
-                "gamma",
-                cfg.gamma,
-                "ratio of specific heats must lie in (1, 3]",
-            ));
-        }
-        if !(cfg.dt.is_finite() && cfg.dt > 0.0 && cfg.dt <= 5.0) {
-            return Err(cfg_err(
-                "dt",
-                cfg.dt,
-                "nondimensional time step must lie in (0, 5]",
-            ));
-        }
-        if !cfg.alpha_deg.is_finite() || cfg.alpha_deg.abs() > 20.0 {
-            return Err(cfg_err(
-                "alpha_deg",
-                cfg.alpha_deg,
-                "must be finite, |alpha| <= 20 deg",
-            ));
-        }
-        if !cfg.twist_tip_deg.is_finite() || cfg.twist_tip_deg.abs() > 20.0 {
-            return Err(cfg_err(
-                "twist_tip_deg",
-                cfg.twist_tip_deg,
-                "must be finite, |twist| <= 20 deg",
-            ));
-        }
-        if cfg.subiterations == 0 || cfg.subiterations > 50 {
-            return Err(cfg_err(
-                "subiterations",
-                cfg.subiterations,
-                "must be 1 to 50",
-            ));
-        }
-        let pf = &cfg.planform;
-        finite_pos("planform.root_chord_m", pf.root_chord_m)?;
-        if !cfg.two_d {
-            finite_pos("planform.tip_chord_m", pf.tip_chord_m)?;
-            finite_pos("planform.semispan_m", pf.semispan_m)?;
-            if !pf.leading_edge_sweep_deg.is_finite() || pf.leading_edge_sweep_deg.abs() > 75.0 {
-                return Err(cfg_err(
-                    "planform.leading_edge_sweep_deg",
-                    pf.leading_edge_sweep_deg,
-                    "must be finite, |sweep| <= 75 deg",
-                ));
-            }
-        }
-        let c_r = pf.root_chord_m;
-        let tip = if cfg.two_d { 1.0 } else { pf.semispan_m / c_r };
-        let grid = Grid::build(&cfg.grid, tip, cfg.two_d)?;
-        let (ni, nj, nk) = grid.dims();
-        let n = ni * nj * nk;
+/// The planform on the mesh's span stations, c_r units: the chord and the shear rates
+/// at each eta node and each eta face, and the leading edge of each node. Beyond the
+/// tip the planform lines continue straight (leading edge with its sweep, chord with
+/// its taper unless that would shrink it below half the tip chord at the outer
+/// boundary, then constant): the mapping stays smooth across the tip. A kink there
+/// (shear dropping to zero outboard) made the centred cross-derivative terms unstable
+/// on swept wings.
+struct Stations {
+    /// Local chord at each eta node.
+    chord: Vec<f64>,
+    /// Local chord at each eta face (len nj - 1).
+    chord_f: Vec<f64>,
+    /// Leading-edge position of each eta node.
+    x_le: Vec<f64>,
+    /// Shear rates (xle'/c, c'/c) at each eta node.
+    shear: Vec<(f64, f64)>,
+    /// Shear rates at each eta face.
+    shear_f: Vec<(f64, f64)>,
+}
 
-        let e = 1.0 - m * m;
-        let f = -0.5 * (cfg.gamma + 1.0) * m * m;
-        let (g, h) = if cfg.cross_terms {
-            (0.5 * (cfg.gamma - 3.0) * m * m, -(cfg.gamma - 1.0) * m * m)
-        } else {
-            (0.0, 0.0)
-        };
-        // Planform in c_r units.
+impl Stations {
+    /// Build stage: the planform of `cfg` on the eta nodes and faces of `grid`, the tip
+    /// at eta = `tip` (c_r).
+    fn new(cfg: &TsdConfig, grid: &Grid, tip: f64) -> Stations {
+        let pf = &cfg.planform;
+        let c_r = pf.root_chord_m;
         let (tan_l, dc) = if cfg.two_d {
             (0.0, 0.0)
         } else {
@@ -324,11 +250,6 @@ impl Solver {
                 (pf.tip_chord_m - pf.root_chord_m) / pf.semispan_m,
             )
         };
-        // Beyond the tip the planform lines continue straight (leading edge with its
-        // sweep, chord with its taper unless that would shrink it below half the tip
-        // chord at the outer boundary, then constant): the mapping stays smooth across
-        // the tip. A kink there (shear dropping to zero outboard) made the centred
-        // cross-derivative terms unstable on swept wings.
         let c_tip = if cfg.two_d { 1.0 } else { pf.tip_chord_m / c_r };
         let y_out = if cfg.two_d {
             tip
@@ -369,24 +290,35 @@ impl Solver {
             }
         };
         let y = &grid.eta.nodes;
-        let chord: Vec<f64> = y.iter().map(|&e| chord_at(e)).collect();
-        let x_le: Vec<f64> = y.iter().map(|&e| xle_at(e)).collect();
-        let shear: Vec<(f64, f64)> = y.iter().map(|&e| shear_at(e)).collect();
         let yf: Vec<f64> = y.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-        let chord_f: Vec<f64> = yf.iter().map(|&e| chord_at(e)).collect();
-        let shear_f: Vec<(f64, f64)> = yf.iter().map(|&e| shear_at(e)).collect();
-        let general = cfg.cross_terms
-            || shear
-                .iter()
-                .chain(shear_f.iter())
-                .any(|s| s.0 != 0.0 || s.1 != 0.0);
+        Stations {
+            chord: y.iter().map(|&e| chord_at(e)).collect(),
+            chord_f: yf.iter().map(|&e| chord_at(e)).collect(),
+            x_le: y.iter().map(|&e| xle_at(e)).collect(),
+            shear: y.iter().map(|&e| shear_at(e)).collect(),
+            shear_f: yf.iter().map(|&e| shear_at(e)).collect(),
+        }
+    }
+}
 
-        // Wing points and rigid slopes.
+/// The rigid wing on the mesh: its points and the rigid tangency slope of each
+/// (section, incidence, twist), upper and lower.
+struct RigidWing {
+    points: Vec<WingPoint>,
+    slope_up: Vec<f64>,
+    slope_lo: Vec<f64>,
+}
+
+impl RigidWing {
+    /// Build stage: the wing cells of `grid` (index p = j * nx_wing + i - i_le), their
+    /// positions and areas (c_r and SI) on `stations`, the tip at eta = `tip`.
+    fn new(cfg: &TsdConfig, grid: &Grid, stations: &Stations, tip: f64) -> RigidWing {
+        let c_r = cfg.planform.root_chord_m;
         let (nxw, nyw) = (grid.nx_wing(), grid.ny_wing());
         let mut points = Vec::with_capacity(nxw * nyw);
-        let mut rigid_up = Vec::with_capacity(nxw * nyw);
-        let mut rigid_lo = Vec::with_capacity(nxw * nyw);
-        let x = &grid.xi.nodes;
+        let mut slope_up = Vec::with_capacity(nxw * nyw);
+        let mut slope_lo = Vec::with_capacity(nxw * nyw);
+        let (x, y) = (&grid.xi.nodes, &grid.eta.nodes);
         for j in 0..nyw {
             let twist = if cfg.two_d {
                 0.0
@@ -398,10 +330,10 @@ impl Solver {
                 let lo = 0.5 * (x[i - 1] + x[i]);
                 let hi = 0.5 * (x[i] + x[i + 1]);
                 let (su, sl) = geometry::cell_slopes(&cfg.section, lo, hi);
-                rigid_up.push(su - inc);
-                rigid_lo.push(sl - inc);
-                let c = chord[j];
-                let xx = x_le[j] + c * x[i];
+                slope_up.push(su - inc);
+                slope_lo.push(sl - inc);
+                let c = stations.chord[j];
+                let xx = stations.x_le[j] + c * x[i];
                 let area = grid.xi.widths[i] * c * grid.eta.widths[j];
                 points.push(WingPoint {
                     xi: x[i],
@@ -415,144 +347,229 @@ impl Solver {
                 });
             }
         }
+        RigidWing {
+            points,
+            slope_up,
+            slope_lo,
+        }
+    }
+}
 
-        let a = m * m;
-        let dt = cfg.dt;
-        let nrbc = cfg.far_field == super::FarField::NonReflecting;
-        let (tri_eta, tri_z_open, tri_z_cut) =
-            factored_operators(&grid, &chord, &chord_f, a, dt, nrbc, m);
+/// The wake's convection: the lag of each wake node behind the trailing edge, and the
+/// trailing-edge history that holds the longest.
+struct Wake {
+    /// Lag (steps) of each wake node: ((i - i_te - 1) * nyw + j).
+    lag: Vec<f64>,
+    /// Length of the trailing-edge history ring per wing station.
+    hist_len: usize,
+}
 
-        // Wake lags and the trailing-edge history.
+impl Wake {
+    /// Build stage: the wake lags of `grid` with the chords of `stations`, for time
+    /// step `dt` (c_r / U).
+    fn new(grid: &Grid, stations: &Stations, dt: f64) -> Wake {
+        let (ni, _, _) = grid.dims();
+        let nyw = grid.ny_wing();
+        let x = &grid.xi.nodes;
         let nwake = ni - grid.i_te - 1;
         let mut lag = vec![0.0; nwake * nyw];
         let mut max_lag: f64 = 0.0;
         for iw in 0..nwake {
             for j in 0..nyw {
-                let s = chord[j] * (x[grid.i_te + 1 + iw] - 1.0);
+                let s = stations.chord[j] * (x[grid.i_te + 1 + iw] - 1.0);
                 lag[iw * nyw + j] = s / dt;
                 max_lag = max_lag.max(s / dt);
             }
         }
-        let hist_len = max_lag.ceil() as usize + 4;
+        Wake {
+            lag,
+            hist_len: max_lag.ceil() as usize + 4,
+        }
+    }
+}
 
-        let threads = if cfg.threads == 0 {
-            std::thread::available_parallelism()
-                .map(|v| v.get())
-                .unwrap_or(1)
-        } else {
-            cfg.threads
-        };
-        let pool = if threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map_err(|e| {
-                        cfg_err(
-                            "threads",
-                            threads,
-                            &format!("cannot start the thread pool: {e}"),
-                        )
-                    })?,
+/// Build stage: the persistent worker pool of `threads` threads (0: all available
+/// cores; None for one thread).
+fn thread_pool(threads: usize) -> Result<Option<rayon::ThreadPool>, TsdError> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism()
+            .map(|v| v.get())
+            .unwrap_or(1)
+    } else {
+        threads
+    };
+    if threads <= 1 {
+        return Ok(None);
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map(Some)
+        .map_err(|e| {
+            cfg_err(
+                "threads",
+                threads,
+                &format!("cannot start the thread pool: {e}"),
             )
+        })
+}
+
+/// Build stage: the fixed coefficients of the step on `grid`: the equation's
+/// coefficients at the configured Mach number and gas, the mesh metrics, the planform
+/// `stations` (the chords and shear rates; the leading edges are the solver's) and the
+/// factored operators of the configured time step.
+fn stencil(cfg: &TsdConfig, grid: &Grid, stations: Stations) -> Stencil {
+    let m = cfg.mach;
+    let (ni, nj, nk) = grid.dims();
+    let e = 1.0 - m * m;
+    let f = -0.5 * (cfg.gamma + 1.0) * m * m;
+    let (g, h) = if cfg.cross_terms {
+        (0.5 * (cfg.gamma - 3.0) * m * m, -(cfg.gamma - 1.0) * m * m)
+    } else {
+        (0.0, 0.0)
+    };
+    let Stations {
+        chord,
+        chord_f,
+        shear,
+        shear_f,
+        ..
+    } = stations;
+    let general = cfg.cross_terms
+        || shear
+            .iter()
+            .chain(shear_f.iter())
+            .any(|s| s.0 != 0.0 || s.1 != 0.0);
+    let a = m * m;
+    let dt = cfg.dt;
+    let nrbc = cfg.far_field == super::FarField::NonReflecting;
+    let (tri_eta, tri_z_open, tri_z_cut) =
+        factored_operators(grid, &chord, &chord_f, a, dt, nrbc, m);
+    let recip = |v: &[f64]| -> Vec<f64> { v.iter().map(|h| 1.0 / h).collect() };
+    let central = |nodes: &[f64]| -> Vec<f64> {
+        let n = nodes.len();
+        (0..n)
+            .map(|q| {
+                if q == 0 || q + 1 == n {
+                    0.0
+                } else {
+                    1.0 / (nodes[q + 1] - nodes[q - 1])
+                }
+            })
+            .collect()
+    };
+    Stencil {
+        ni,
+        nj,
+        nk,
+        i_le: grid.i_le,
+        i_te: grid.i_te,
+        j_tip: grid.j_tip,
+        k0: grid.k_lower,
+        x: grid.xi.nodes.clone(),
+        hx: grid.xi.spacing.clone(),
+        ihx: recip(&grid.xi.spacing),
+        iwx: recip(&grid.xi.widths),
+        idx2: central(&grid.xi.nodes),
+        ihy: recip(&grid.eta.spacing),
+        iwy: recip(&grid.eta.widths),
+        idy2: central(&grid.eta.nodes),
+        ihz: recip(&grid.zeta.spacing),
+        iwz: recip(&grid.zeta.widths),
+        inv_chord: recip(&chord),
+        inv_chord_f: recip(&chord_f),
+        chord,
+        chord_f,
+        shear,
+        shear_f,
+        general,
+        g,
+        h,
+        eo: Eo::new(e, f),
+        a,
+        dt,
+        beta: BETA,
+        nrbc,
+        mach: m,
+        lam_up: 1.0 - 1.0 / m,
+        lam_dn: 1.0 + 1.0 / m,
+        mach_slope: if m > 1.0 { (m * m - 1.0).sqrt() } else { 0.0 },
+        tri_eta,
+        tri_z_open,
+        tri_z_cut,
+    }
+}
+
+impl Solver {
+    /// Builds a solver at rest (phi = 0, the free stream) for the configuration: the
+    /// configuration check ([`TsdConfig::check`]), then the build stages in order:
+    /// the mesh, the planform on its span stations, the rigid wing, the wake, the
+    /// thread pool, the stencil, and the state at rest.
+    pub fn new(cfg: TsdConfig) -> Result<Self, TsdError> {
+        cfg.check()?;
+        let c_r = cfg.planform.root_chord_m;
+        let tip = if cfg.two_d {
+            1.0
         } else {
-            None
+            cfg.planform.semispan_m / c_r
         };
-        let npts = nxw * nyw;
-        let recip = |v: &[f64]| -> Vec<f64> { v.iter().map(|h| 1.0 / h).collect() };
-        let central = |nodes: &[f64]| -> Vec<f64> {
-            let n = nodes.len();
-            (0..n)
-                .map(|q| {
-                    if q == 0 || q + 1 == n {
-                        0.0
-                    } else {
-                        1.0 / (nodes[q + 1] - nodes[q - 1])
-                    }
-                })
-                .collect()
-        };
-        let st = Stencil {
-            ni,
-            nj,
-            nk,
-            i_le: grid.i_le,
-            i_te: grid.i_te,
-            j_tip: grid.j_tip,
-            k0: grid.k_lower,
-            x: grid.xi.nodes.clone(),
-            hx: grid.xi.spacing.clone(),
-            ihx: recip(&grid.xi.spacing),
-            iwx: recip(&grid.xi.widths),
-            idx2: central(&grid.xi.nodes),
-            ihy: recip(&grid.eta.spacing),
-            iwy: recip(&grid.eta.widths),
-            idy2: central(&grid.eta.nodes),
-            ihz: recip(&grid.zeta.spacing),
-            iwz: recip(&grid.zeta.widths),
-            inv_chord: recip(&chord),
-            inv_chord_f: recip(&chord_f),
-            chord,
-            chord_f,
-            shear,
-            shear_f,
-            general,
-            g,
-            h,
-            eo: Eo::new(e, f),
-            a,
-            dt,
-            beta: BETA,
-            nrbc,
-            mach: m,
-            lam_up: 1.0 - 1.0 / m,
-            lam_dn: 1.0 + 1.0 / m,
-            mach_slope: if m > 1.0 { (m * m - 1.0).sqrt() } else { 0.0 },
-            tri_eta,
-            tri_z_open,
-            tri_z_cut,
-        };
-        Ok(Solver {
-            c_r,
+        let grid = Grid::build(&cfg.grid, tip, cfg.two_d)?;
+        let mut stations = Stations::new(&cfg, &grid, tip);
+        let wing = RigidWing::new(&cfg, &grid, &stations, tip);
+        let wake = Wake::new(&grid, &stations, cfg.dt);
+        let pool = thread_pool(cfg.threads)?;
+        let x_le = std::mem::take(&mut stations.x_le);
+        let st = stencil(&cfg, &grid, stations);
+        Ok(Solver::at_rest(cfg, grid, st, x_le, wing, wake, pool))
+    }
+
+    /// Build stage: the solver at rest (phi = 0 at every level, no surface motion, an
+    /// empty trailing-edge history) with its scratch sized for the mesh.
+    fn at_rest(
+        cfg: TsdConfig,
+        grid: Grid,
+        st: Stencil,
+        x_le: Vec<f64>,
+        wing: RigidWing,
+        wake: Wake,
+        pool: Option<rayon::ThreadPool>,
+    ) -> Solver {
+        let (ni, nj, nk) = grid.dims();
+        let n = ni * nj * nk;
+        let nyw = grid.ny_wing();
+        let npts = wing.points.len();
+        let zeros = |len: usize| vec![0.0; len];
+        Solver {
+            c_r: cfg.planform.root_chord_m,
             st,
             x_le,
-            points,
-            phi: vec![0.0; n],
-            phi_m1: vec![0.0; n],
-            phi_m2: vec![0.0; n],
-            next: vec![0.0; n],
-            iter: vec![0.0; n],
-            psi: vec![0.0; n],
+            points: wing.points,
+            phi: zeros(n),
+            phi_m1: zeros(n),
+            phi_m2: zeros(n),
+            next: zeros(n),
+            iter: zeros(n),
+            psi: zeros(n),
             psi_ready: false,
-            rows: vec![0.0; 5 * n],
-            w: vec![0.0; 2 * n],
+            rows: zeros(5 * n),
+            w: zeros(2 * n),
             stats: vec![PlaneStat::default(); ni],
-            rigid_up,
-            rigid_lo,
-            mot_up: [
-                vec![0.0; npts],
-                vec![0.0; npts],
-                vec![0.0; npts],
-                vec![0.0; npts],
-            ],
-            mot_lo: [
-                vec![0.0; npts],
-                vec![0.0; npts],
-                vec![0.0; npts],
-                vec![0.0; npts],
-            ],
-            s_up_eff: vec![0.0; npts],
-            s_lo_eff: vec![0.0; npts],
-            hist: vec![0.0; hist_len * nyw],
-            hist_len,
-            lag,
-            gamma_eff: vec![0.0; ni * nyw],
-            g_next: vec![0.0; nyw],
+            rigid_up: wing.slope_up,
+            rigid_lo: wing.slope_lo,
+            mot_up: [zeros(npts), zeros(npts), zeros(npts), zeros(npts)],
+            mot_lo: [zeros(npts), zeros(npts), zeros(npts), zeros(npts)],
+            s_up_eff: zeros(npts),
+            s_lo_eff: zeros(npts),
+            hist: zeros(wake.hist_len * nyw),
+            hist_len: wake.hist_len,
+            lag: wake.lag,
+            gamma_eff: zeros(ni * nyw),
+            g_next: zeros(nyw),
             step_index: 0,
             pool,
             grid,
             cfg,
-        })
+        }
     }
 
     /// The configuration.
