@@ -38,7 +38,7 @@ fn check_mach(mach: f64, aero: AeroModel) -> Result<()> {
 }
 
 fn check_q(q_pa: f64) -> Result<()> {
-    let max = flutter_proto::wire::limits::MAX_Q_PA;
+    let max = flutter_proto::limits::MAX_Q_PA;
     if !(q_pa.is_finite() && q_pa > 0.0 && q_pa <= max) {
         bail!("--q {q_pa:e}: the dynamic pressure must lie in (0, {max:e}] Pa");
     }
@@ -151,10 +151,10 @@ pub fn point(a: &PointArgs) -> Result<()> {
     let model = load_model(&case)?;
     let mut spec = run_spec(&case, &model, a.mach, a.q_pa, aero).context("planning the run")?;
     if let Some(s) = a.steps {
-        if s == 0 || s > flutter_proto::case::limits::MAX_STEPS as u64 {
+        if s == 0 || s > flutter_proto::limits::MAX_STEPS {
             bail!(
                 "--steps {s}: must be from 1 to {}",
-                flutter_proto::case::limits::MAX_STEPS
+                flutter_proto::limits::MAX_STEPS
             );
         }
         spec.steps = s;

@@ -1,7 +1,7 @@
 //! Turning a case and a flight condition into a run specification.
 
 use crate::structure::ModalModel;
-use flutter_proto::case::limits;
+use flutter_proto::limits;
 use flutter_proto::{AeroModel, Case, EarlyStop, RunSpec};
 
 /// Why a run could not be planned.
@@ -123,10 +123,10 @@ pub fn run_spec(
         Some(s) => s as u64,
         None => (run.cycles * 2.0 * std::f64::consts::PI / omega_min / dt_s).ceil() as u64,
     };
-    if steps > limits::MAX_STEPS as u64 {
+    if steps > limits::MAX_STEPS {
         return Err(PlanError::TooManySteps {
             steps,
-            limit: limits::MAX_STEPS as u64,
+            limit: limits::MAX_STEPS,
         });
     }
     let pad = |v: &[f64]| {

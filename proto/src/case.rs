@@ -12,12 +12,13 @@
 //! self-contained data.
 
 use crate::check::{bad, count, finite, positive, range, text, VResult, ValidationError};
+use crate::limits;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// A free-stream Mach number. The range this build flies is stated once, here:
-/// [`Mach::MIN`] to [`Mach::MAX`] (= `wire::limits::MAX_MACH`), checked by [`Mach::new`]
+/// [`Mach::MIN`] to [`Mach::MAX`] (= [`limits::MAX_MACH`]), checked by [`Mach::new`]
 /// and [`Mach::check`]; the case ([`Case::check`]), the bus messages and the command
 /// line all check with it. Serialized as the bare number (serde transparent): case
 /// files and bus bytes are those of an `f64`.
@@ -29,7 +30,7 @@ impl Mach {
     /// Lowest Mach number (M = 0 is incompressible flow).
     pub const MIN: f64 = 0.0;
     /// Highest Mach number.
-    pub const MAX: f64 = crate::wire::limits::MAX_MACH;
+    pub const MAX: f64 = limits::MAX_MACH;
 
     /// A Mach number within [`Mach::MIN`, `Mach::MAX`]; the error names `mach`.
     pub fn new(m: f64) -> Result<Mach, ValidationError> {
@@ -593,24 +594,6 @@ struct RawTsd {
     time_step: Option<f64>,
     steady_max_steps: Option<i64>,
     steady_tolerance: Option<f64>,
-}
-
-/// Limits that keep a case (and so a job) from asking for absurd work or memory.
-pub mod limits {
-    /// Most beam elements.
-    pub const MAX_ELEMENTS: usize = 2000;
-    /// Most modes kept.
-    pub const MAX_MODES: usize = 50;
-    /// Most Mach numbers in a sweep.
-    pub const MAX_MACHS: usize = 200;
-    /// Most time steps of one run.
-    pub const MAX_STEPS: usize = 10_000_000;
-    /// Most points in a mode table.
-    pub const MAX_TABLE_POINTS: usize = 20_000;
-    /// Most flutter-point runs per Mach number.
-    pub const MAX_RUNS_PER_MACH: usize = 200;
-    /// Most steps of a steady solution.
-    pub const MAX_STEADY_STEPS: usize = 1_000_000;
 }
 
 /// Parse-time context: carries the file name for error messages and the directory the
@@ -1532,16 +1515,13 @@ fn check_structure(s: &Structure, planform: &Planform) -> VResult {
     }
 }
 
-/// Largest angle of attack, degrees (small-disturbance theory).
-pub const MAX_ALPHA_DEG: f64 = 10.0;
-
 fn check_flow(f: &Flow) -> VResult {
     range("flow.gamma", f.gamma, 1.01, 2.0, "ratio of specific heats")?;
     range(
         "flow.alpha_deg",
         f.alpha_deg,
-        -MAX_ALPHA_DEG,
-        MAX_ALPHA_DEG,
+        -limits::MAX_ALPHA_DEG,
+        limits::MAX_ALPHA_DEG,
         "small-disturbance angle of attack, degrees",
     )?;
     match f.velocity {
@@ -1611,7 +1591,7 @@ fn check_run(r: &RunPlan, modes: usize) -> VResult {
                 format!("more values than the {modes} modes kept"),
             ));
         }
-        let max = crate::wire::limits::MAX_INITIAL;
+        let max = limits::MAX_INITIAL;
         for (i, x) in v.iter().enumerate() {
             range(
                 &format!("{field}[{i}]"),
@@ -1638,7 +1618,7 @@ fn check_run(r: &RunPlan, modes: usize) -> VResult {
     )?;
     count("run.steps_per_period", r.steps_per_period, 8, 100_000)?;
     if let Some(n) = r.steps {
-        count("run.steps", n, 10, limits::MAX_STEPS)?;
+        count("run.steps", n, 10, limits::MAX_STEPS as usize)?;
     }
     if let Some(dt) = r.time_step_s {
         positive("run.time_step_s", dt, "time step in seconds")?;
@@ -1648,7 +1628,7 @@ fn check_run(r: &RunPlan, modes: usize) -> VResult {
         "run.sample_stride",
         r.sample_stride,
         1,
-        crate::wire::limits::MAX_STRIDE as usize,
+        limits::MAX_STRIDE as usize,
     )
 }
 

@@ -99,9 +99,9 @@ pub(crate) fn count(field: &str, n: usize, lo: usize, hi: usize) -> VResult {
     }
 }
 
-/// Free text of at most `wire::limits::MAX_TEXT` bytes.
+/// Free text of at most [`crate::limits::MAX_TEXT`] bytes.
 pub(crate) fn text(field: &str, s: &str) -> VResult {
-    let max = crate::wire::limits::MAX_TEXT;
+    let max = crate::limits::MAX_TEXT;
     if s.len() > max {
         Err(bad(
             field,

@@ -24,7 +24,8 @@
 //! taken), refuses trailing bytes, and finally runs [`Message::validate`].
 
 use crate::case::Case;
-use crate::wire::{self, limits, Message, ValidationError};
+use crate::limits;
+use crate::wire::{self, Message, ValidationError};
 
 /// First four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"FLUT";

@@ -23,51 +23,8 @@
 use crate::case::{Case, Mach};
 use crate::job::RunSpec;
 use crate::keys;
+use crate::limits;
 use serde::{Deserialize, Serialize};
-
-/// Size and count limits enforced at decode time.
-pub mod limits {
-    /// Largest encoded message, bytes (header included).
-    pub const MAX_MESSAGE_BYTES: usize = 32 * 1024 * 1024;
-    /// Most samples in one [`super::SampleBatch`].
-    pub const MAX_BATCH_SAMPLES: usize = 8192;
-    /// Most modes of a run (the case-file limit).
-    pub const MAX_MODES: usize = crate::case::limits::MAX_MODES;
-    /// Most time steps of one run (the case-file limit).
-    pub const MAX_STEPS: u64 = crate::case::limits::MAX_STEPS as u64;
-    /// Longest free text (reasons, notes, host names), bytes.
-    pub const MAX_TEXT: usize = 4096;
-    /// Most entries in a list of a monitor view or a sweep status.
-    pub const MAX_LIST: usize = 10_000;
-    /// Largest sample stride.
-    pub const MAX_STRIDE: u32 = 10_000;
-    /// Largest generalised coordinate or velocity of an initial condition.
-    pub const MAX_INITIAL: f64 = 1e3;
-    /// Longest claim long-poll, ms.
-    pub const MAX_WAIT_MS: u32 = 600_000;
-    /// Most compute slots a worker may announce.
-    pub const MAX_SLOTS: u32 = 4096;
-    /// Most attempts of one job.
-    pub const MAX_ATTEMPT: u32 = 1000;
-    /// Most wing points of one [`super::SurfaceFrame`] (the "fine" TSD mesh has
-    /// 59 x 24 = 1416; at 28 bytes a point the limit is a 1.8 MB frame).
-    pub const MAX_SURFACE_POINTS: usize = 65_536;
-    /// Largest steady flow state ([`super::SteadyFlowData::state`]), bytes. The
-    /// paper mesh's state is 1.23 MB (coarse: 0.43 MB); the
-    /// limit leaves room under [`MAX_MESSAGE_BYTES`] for the rest of the frame.
-    pub const MAX_STEADY_STATE_BYTES: usize = 24 * 1024 * 1024;
-    /// Most residuals of a steady report (the case-file limit on steady steps).
-    pub const MAX_STEADY_STEPS: usize = 1_000_000;
-    /// Longest delay a [`super::SteadyReply::Wait`] may ask for, ms.
-    pub const MAX_STEADY_RETRY_MS: u32 = 60_000;
-    /// Highest free-stream Mach number: the TSD solver's low supersonic limit (strip
-    /// theory and the doublet lattice refuse M >= 1 themselves, `plan::check_mach` in
-    /// the engine). The one statement of the bound, used through [`crate::case::Mach`]
-    /// by case files, bus messages and the command line.
-    pub const MAX_MACH: f64 = crate::limits::MAX_MACH;
-    /// Highest dynamic pressure of a run, Pa.
-    pub const MAX_Q_PA: f64 = 1e9;
-}
 
 pub use crate::check::ValidationError;
 use crate::check::{bad, finite, list, text, VResult};

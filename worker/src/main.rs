@@ -54,7 +54,7 @@ struct Args {
 
 /// Every argument checked before the bus is opened; returns the slot count.
 fn check_args(a: &Args) -> anyhow::Result<usize> {
-    let max = flutter_proto::wire::limits::MAX_SLOTS as usize;
+    let max = flutter_proto::limits::MAX_SLOTS as usize;
     let slots = match a.threads {
         Some(n) if n == 0 || n > max => {
             anyhow::bail!("--threads {n}: must be from 1 to {max}")
@@ -68,11 +68,11 @@ fn check_args(a: &Args) -> anyhow::Result<usize> {
             a.solver_threads
         );
     }
-    if a.claim_wait_ms == 0 || a.claim_wait_ms > flutter_proto::wire::limits::MAX_WAIT_MS as u64 {
+    if a.claim_wait_ms == 0 || a.claim_wait_ms > flutter_proto::limits::MAX_WAIT_MS as u64 {
         anyhow::bail!(
             "--claim-wait-ms {}: must be from 1 to {}",
             a.claim_wait_ms,
-            flutter_proto::wire::limits::MAX_WAIT_MS
+            flutter_proto::limits::MAX_WAIT_MS
         );
     }
     if let Some(id) = &a.id {

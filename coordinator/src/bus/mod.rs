@@ -851,7 +851,7 @@ impl Core {
         };
         let r = &l.record;
         let modes = r.spec.initial_q.len();
-        let chunk = flutter_proto::wire::limits::MAX_BATCH_SAMPLES / 2;
+        let chunk = flutter_proto::limits::MAX_BATCH_SAMPLES / 2;
         for (seq, start) in (0..r.len()).step_by(chunk).enumerate() {
             let mut b = SampleBatch::new(job, l.attempt, seq as u32, modes);
             for i in start..(start + chunk).min(r.len()) {

@@ -16,9 +16,8 @@
 //! flow is then computed again); nothing here is fatal.
 
 use flutter_proto::codec;
-use flutter_proto::wire::{
-    limits, Message, SteadyFlowData, SteadyReply, SteadyUpload, SteadyVerdict,
-};
+use flutter_proto::limits;
+use flutter_proto::wire::{Message, SteadyFlowData, SteadyReply, SteadyUpload, SteadyVerdict};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

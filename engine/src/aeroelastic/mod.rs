@@ -168,7 +168,7 @@ pub fn check_spec(model: &ModalModel, spec: &RunSpec) -> Result<(), RunError> {
     if !(spec.dt_s.is_finite() && spec.dt_s > 0.0) {
         return Err(bad("dt_s", spec.dt_s.to_string(), "must be positive"));
     }
-    if spec.steps == 0 || spec.steps > flutter_proto::case::limits::MAX_STEPS as u64 {
+    if spec.steps == 0 || spec.steps > flutter_proto::limits::MAX_STEPS {
         return Err(bad(
             "steps",
             spec.steps.to_string(),

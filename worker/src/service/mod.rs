@@ -250,7 +250,7 @@ impl Worker {
             value: format!("{id:?}"),
             reason: e.reason.to_string(),
         })?;
-        if opts.slots == 0 || opts.slots > flutter_proto::wire::limits::MAX_SLOTS as usize {
+        if opts.slots == 0 || opts.slots > flutter_proto::limits::MAX_SLOTS as usize {
             return Err(WorkerError::Option {
                 field: "slots",
                 value: opts.slots.to_string(),

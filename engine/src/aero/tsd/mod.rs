@@ -140,8 +140,8 @@ use flutter_proto::case::{Planform, Section};
 /// is a strong oblique shock whose entropy and vorticity the potential equation
 /// ignores, and the TSD scaling (1 - M^2 of order tau^(2/3)) no longer holds. At
 /// M 1.2 it still reproduces Ackeret's lift and thickness pressures (see the tests).
-/// (The same number as `wire::limits::MAX_MACH`, the bound of case files and the bus.)
-pub const MAX_MACH: f64 = flutter_proto::wire::limits::MAX_MACH;
+/// (The same number as `flutter_proto::limits::MAX_MACH`, the bound of case files and the bus.)
+pub const MAX_MACH: f64 = flutter_proto::limits::MAX_MACH;
 
 /// Configuration of a TSD solver.
 #[derive(Debug, Clone, PartialEq)]
