@@ -131,12 +131,10 @@ fn seal_mac(secret: &wire::LeaseSecret, header12: &[u8], body: &[u8]) -> HmacSha
 fn encode_frame(m: &Message, secret: Option<&wire::LeaseSecret>) -> Result<Vec<u8>, EncodeError> {
     use hmac::Mac;
     let kind = Kind::of(m);
-    let body = m
-        .encode_body(config())
-        .map_err(|e| EncodeError::Serialize {
-            kind,
-            reason: e.to_string(),
-        })?;
+    let body = encode_body(m, config()).map_err(|e| EncodeError::Serialize {
+        kind,
+        reason: e.to_string(),
+    })?;
     let seal = if secret.is_some() { SEAL_LEN } else { 0 };
     let len = HEADER_LEN + body.len() + seal;
     if len > limits::MAX_MESSAGE_BYTES {
@@ -198,7 +196,7 @@ impl wire::LeaseSecret {
 }
 
 /// Decodes the body of a frame of kind `kind` as a `T`, all of it.
-pub(crate) fn body<T: serde::de::DeserializeOwned>(kind: Kind, b: &[u8]) -> Result<T, DecodeError> {
+fn body<T: serde::de::DeserializeOwned>(kind: Kind, b: &[u8]) -> Result<T, DecodeError> {
     let (v, used) =
         bincode::serde::decode_from_slice::<T, _>(b, config()).map_err(|e| DecodeError::Body {
             kind,
@@ -264,7 +262,7 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
     if found != expected {
         return Err(DecodeError::Checksum { expected, found });
     }
-    let m = Message::decode_body(kind, b)?;
+    let m = decode_body(kind, b)?;
     m.validate()
         .map_err(|error| DecodeError::Invalid { kind, error })?;
     if let Message::CaseData(cd) = &m {
@@ -282,6 +280,31 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
     }
     Ok(m)
 }
+
+/// The generator of the codec's part of the [`wire::messages!`] table: the encoding and
+/// decoding of each kind's body.
+macro_rules! body_codec {
+    ($($byte:literal => $name:ident($ty:ty),)+) => {
+        /// The bincode body of a message (the payload alone, as serde writes it).
+        fn encode_body<C: bincode::config::Config>(
+            m: &Message,
+            config: C,
+        ) -> Result<Vec<u8>, bincode::error::EncodeError> {
+            match m {
+                $(Message::$name(x) => bincode::serde::encode_to_vec(x, config),)+
+            }
+        }
+
+        /// The message of a body of kind `kind` (not yet validated).
+        fn decode_body(kind: Kind, b: &[u8]) -> Result<Message, DecodeError> {
+            Ok(match kind {
+                $(Kind::$name => Message::$name(body::<$ty>(kind, b)?),)+
+            })
+        }
+    };
+}
+
+wire::messages!(body_codec);
 
 macro_rules! typed_decoder {
     ($(#[$doc:meta])* $name:ident, $variant:ident, $ty:ty) => {
@@ -947,9 +970,7 @@ pub(crate) mod tests {
         let r = decode(&frame(Kind::Claim, &body));
         assert!(matches!(r, Err(DecodeError::Body { .. })), "{r:?}");
         // Trailing garbage after a valid body.
-        let mut good = Message::ClaimReply(ClaimReply::NoJob)
-            .encode_body(config())
-            .unwrap();
+        let mut good = encode_body(&Message::ClaimReply(ClaimReply::NoJob), config()).unwrap();
         good.push(0);
         assert_eq!(
             decode(&frame(Kind::ClaimReply, &good)),

@@ -13,6 +13,9 @@
 //! * [`complaints`]: rate-limited, counted warnings about refused messages (both ends
 //!   of the bus use it).
 //!
+//! The modules import one another in no circle, and [`limits`] imports nothing (a
+//! test reads the sources and fails on a circle).
+//!
 //! Nothing here does numerics or I/O beyond reading the files a case names and
 //! logging refused messages (`complaints`, through `tracing`).
 
@@ -29,6 +32,8 @@ pub mod wire;
 
 #[cfg(test)]
 mod fuzz_tests;
+#[cfg(test)]
+mod graph_tests;
 
 pub use case::{Case, CaseError, Mach, TsdGrid};
 pub use check::ValidationError;

@@ -1041,10 +1041,43 @@ impl WireError {
     }
 }
 
-/// The table of the bus messages: kind byte, variant and payload type. Everything
-/// that lists the kinds is generated from it: [`Message`], [`Kind`] (the header's kind
-/// byte), validation, names, and the codec's encoding and decoding of bodies.
+/// The table of the bus messages: kind byte, variant and payload type. Everything that lists
+/// the kinds is generated from it, by handing the table to a generator macro
+/// (`messages!(generator)`): here [`Message`], [`Kind`] (the header's kind byte),
+/// validation and names (`message_types!`); in [`crate::codec`] the encoding and
+/// decoding of bodies (`codec::body_codec!`). The codec's part
+/// is generated there, not here, so that this module does not depend on the codec
+/// that depends on it. Payload types are written with `$crate::wire::` paths: the
+/// generators expand in their own modules.
 macro_rules! messages {
+    ($generate:ident) => {
+        $generate! {
+            1 => Claim($crate::wire::Claim),
+            2 => ClaimReply($crate::wire::ClaimReply),
+            3 => CaseData(Box<$crate::wire::CaseData>),
+            4 => SampleBatch($crate::wire::SampleBatch),
+            5 => Progress($crate::wire::Progress),
+            6 => RunResult($crate::wire::RunResult),
+            7 => ResultAck($crate::wire::ResultAck),
+            8 => Cancel($crate::wire::Cancel),
+            9 => WorkerStatus($crate::wire::WorkerStatus),
+            10 => SweepStatus($crate::wire::SweepStatus),
+            11 => MonitorView($crate::wire::MonitorView),
+            12 => Error($crate::wire::WireError),
+            13 => SurfaceFrame(Box<$crate::wire::SurfaceFrame>),
+            14 => SteadyRequest($crate::wire::SteadyRequest),
+            15 => SteadyReply($crate::wire::SteadyReply),
+            16 => SteadyUpload(Box<$crate::wire::SteadyUpload>),
+            17 => SteadyAck($crate::wire::SteadyAck),
+            18 => CoordinatorInfo($crate::wire::CoordinatorInfo),
+        }
+    };
+}
+pub(crate) use messages;
+
+/// The generator of this module's part of the [`messages!`] table: [`Message`],
+/// [`Kind`], validation and names.
+macro_rules! message_types {
     ($($byte:literal => $name:ident($ty:ty),)+) => {
         /// Every bus message. The codec writes the variant as the header's kind byte.
         #[derive(Debug, Clone, PartialEq)]
@@ -1090,48 +1123,11 @@ macro_rules! messages {
                     $(Message::$name(m) => m.validate(),)+
                 }
             }
-            /// The bincode body of the message (the payload alone, as serde writes it).
-            pub(crate) fn encode_body<C: bincode::config::Config>(
-                &self,
-                config: C,
-            ) -> Result<Vec<u8>, bincode::error::EncodeError> {
-                match self {
-                    $(Message::$name(x) => bincode::serde::encode_to_vec(x, config),)+
-                }
-            }
-            /// The message of a body of kind `kind` (not yet validated).
-            pub(crate) fn decode_body(
-                kind: Kind,
-                b: &[u8],
-            ) -> Result<Message, crate::codec::DecodeError> {
-                Ok(match kind {
-                    $(Kind::$name => Message::$name(crate::codec::body::<$ty>(kind, b)?),)+
-                })
-            }
         }
     };
 }
 
-messages! {
-    1 => Claim(Claim),
-    2 => ClaimReply(ClaimReply),
-    3 => CaseData(Box<CaseData>),
-    4 => SampleBatch(SampleBatch),
-    5 => Progress(Progress),
-    6 => RunResult(RunResult),
-    7 => ResultAck(ResultAck),
-    8 => Cancel(Cancel),
-    9 => WorkerStatus(WorkerStatus),
-    10 => SweepStatus(SweepStatus),
-    11 => MonitorView(MonitorView),
-    12 => Error(WireError),
-    13 => SurfaceFrame(Box<SurfaceFrame>),
-    14 => SteadyRequest(SteadyRequest),
-    15 => SteadyReply(SteadyReply),
-    16 => SteadyUpload(Box<SteadyUpload>),
-    17 => SteadyAck(SteadyAck),
-    18 => CoordinatorInfo(CoordinatorInfo),
-}
+messages!(message_types);
 
 impl Message {
     /// Name of the variant, for errors.
