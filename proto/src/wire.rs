@@ -23,51 +23,8 @@
 use crate::case::{Case, Mach};
 use crate::job::RunSpec;
 use crate::keys;
+use crate::limits;
 use serde::{Deserialize, Serialize};
-
-/// Size and count limits enforced at decode time.
-pub mod limits {
-    /// Largest encoded message, bytes (header included).
-    pub const MAX_MESSAGE_BYTES: usize = 32 * 1024 * 1024;
-    /// Most samples in one [`super::SampleBatch`].
-    pub const MAX_BATCH_SAMPLES: usize = 8192;
-    /// Most modes of a run (the case-file limit).
-    pub const MAX_MODES: usize = crate::case::limits::MAX_MODES;
-    /// Most time steps of one run (the case-file limit).
-    pub const MAX_STEPS: u64 = crate::case::limits::MAX_STEPS as u64;
-    /// Longest free text (reasons, notes, host names), bytes.
-    pub const MAX_TEXT: usize = 4096;
-    /// Most entries in a list of a monitor view or a sweep status.
-    pub const MAX_LIST: usize = 10_000;
-    /// Largest sample stride.
-    pub const MAX_STRIDE: u32 = 10_000;
-    /// Largest generalised coordinate or velocity of an initial condition.
-    pub const MAX_INITIAL: f64 = 1e3;
-    /// Longest claim long-poll, ms.
-    pub const MAX_WAIT_MS: u32 = 600_000;
-    /// Most compute slots a worker may announce.
-    pub const MAX_SLOTS: u32 = 4096;
-    /// Most attempts of one job.
-    pub const MAX_ATTEMPT: u32 = 1000;
-    /// Most wing points of one [`super::SurfaceFrame`] (the "fine" TSD mesh has
-    /// 59 x 24 = 1416; at 28 bytes a point the limit is a 1.8 MB frame).
-    pub const MAX_SURFACE_POINTS: usize = 65_536;
-    /// Largest steady flow state ([`super::SteadyFlowData::state`]), bytes. The
-    /// paper mesh's state is 1.23 MB (coarse: 0.43 MB); the
-    /// limit leaves room under [`MAX_MESSAGE_BYTES`] for the rest of the frame.
-    pub const MAX_STEADY_STATE_BYTES: usize = 24 * 1024 * 1024;
-    /// Most residuals of a steady report (the case-file limit on steady steps).
-    pub const MAX_STEADY_STEPS: usize = 1_000_000;
-    /// Longest delay a [`super::SteadyReply::Wait`] may ask for, ms.
-    pub const MAX_STEADY_RETRY_MS: u32 = 60_000;
-    /// Highest free-stream Mach number: the TSD solver's low supersonic limit (strip
-    /// theory and the doublet lattice refuse M >= 1 themselves, `plan::check_mach` in
-    /// the engine). The one statement of the bound, used through [`crate::case::Mach`]
-    /// by case files, bus messages and the command line.
-    pub const MAX_MACH: f64 = crate::limits::MAX_MACH;
-    /// Highest dynamic pressure of a run, Pa.
-    pub const MAX_Q_PA: f64 = 1e9;
-}
 
 pub use crate::check::ValidationError;
 use crate::check::{bad, finite, list, text, VResult};
@@ -1084,10 +1041,43 @@ impl WireError {
     }
 }
 
-/// The table of the bus messages: kind byte, variant and payload type. Everything
-/// that lists the kinds is generated from it: [`Message`], [`Kind`] (the header's kind
-/// byte), validation, names, and the codec's encoding and decoding of bodies.
+/// The table of the bus messages: kind byte, variant and payload type. Everything that lists
+/// the kinds is generated from it, by handing the table to a generator macro
+/// (`messages!(generator)`): here [`Message`], [`Kind`] (the header's kind byte),
+/// validation and names (`message_types!`); in [`crate::codec`] the encoding and
+/// decoding of bodies (`codec::body_codec!`). The codec's part
+/// is generated there, not here, so that this module does not depend on the codec
+/// that depends on it. Payload types are written with `$crate::wire::` paths: the
+/// generators expand in their own modules.
 macro_rules! messages {
+    ($generate:ident) => {
+        $generate! {
+            1 => Claim($crate::wire::Claim),
+            2 => ClaimReply($crate::wire::ClaimReply),
+            3 => CaseData(Box<$crate::wire::CaseData>),
+            4 => SampleBatch($crate::wire::SampleBatch),
+            5 => Progress($crate::wire::Progress),
+            6 => RunResult($crate::wire::RunResult),
+            7 => ResultAck($crate::wire::ResultAck),
+            8 => Cancel($crate::wire::Cancel),
+            9 => WorkerStatus($crate::wire::WorkerStatus),
+            10 => SweepStatus($crate::wire::SweepStatus),
+            11 => MonitorView($crate::wire::MonitorView),
+            12 => Error($crate::wire::WireError),
+            13 => SurfaceFrame(Box<$crate::wire::SurfaceFrame>),
+            14 => SteadyRequest($crate::wire::SteadyRequest),
+            15 => SteadyReply($crate::wire::SteadyReply),
+            16 => SteadyUpload(Box<$crate::wire::SteadyUpload>),
+            17 => SteadyAck($crate::wire::SteadyAck),
+            18 => CoordinatorInfo($crate::wire::CoordinatorInfo),
+        }
+    };
+}
+pub(crate) use messages;
+
+/// The generator of this module's part of the [`messages!`] table: [`Message`],
+/// [`Kind`], validation and names.
+macro_rules! message_types {
     ($($byte:literal => $name:ident($ty:ty),)+) => {
         /// Every bus message. The codec writes the variant as the header's kind byte.
         #[derive(Debug, Clone, PartialEq)]
@@ -1133,48 +1123,11 @@ macro_rules! messages {
                     $(Message::$name(m) => m.validate(),)+
                 }
             }
-            /// The bincode body of the message (the payload alone, as serde writes it).
-            pub(crate) fn encode_body<C: bincode::config::Config>(
-                &self,
-                config: C,
-            ) -> Result<Vec<u8>, bincode::error::EncodeError> {
-                match self {
-                    $(Message::$name(x) => bincode::serde::encode_to_vec(x, config),)+
-                }
-            }
-            /// The message of a body of kind `kind` (not yet validated).
-            pub(crate) fn decode_body(
-                kind: Kind,
-                b: &[u8],
-            ) -> Result<Message, crate::codec::DecodeError> {
-                Ok(match kind {
-                    $(Kind::$name => Message::$name(crate::codec::body::<$ty>(kind, b)?),)+
-                })
-            }
         }
     };
 }
 
-messages! {
-    1 => Claim(Claim),
-    2 => ClaimReply(ClaimReply),
-    3 => CaseData(Box<CaseData>),
-    4 => SampleBatch(SampleBatch),
-    5 => Progress(Progress),
-    6 => RunResult(RunResult),
-    7 => ResultAck(ResultAck),
-    8 => Cancel(Cancel),
-    9 => WorkerStatus(WorkerStatus),
-    10 => SweepStatus(SweepStatus),
-    11 => MonitorView(MonitorView),
-    12 => Error(WireError),
-    13 => SurfaceFrame(Box<SurfaceFrame>),
-    14 => SteadyRequest(SteadyRequest),
-    15 => SteadyReply(SteadyReply),
-    16 => SteadyUpload(Box<SteadyUpload>),
-    17 => SteadyAck(SteadyAck),
-    18 => CoordinatorInfo(CoordinatorInfo),
-}
+messages!(message_types);
 
 impl Message {
     /// Name of the variant, for errors.
