@@ -2,7 +2,7 @@
 //! `--linear`, `--grid`) as clap value enums mapping to the libraries' own enums, and
 //! the bus and dashboard option groups. The libraries keep no clap types.
 
-use anyhow::Result;
+use anyhow::{anyhow, Result};
 use flutter_coordinator::linear::LinearAero;
 use flutter_proto::AeroModel;
 use std::path::PathBuf;
@@ -101,12 +101,52 @@ impl HttpArgs {
     pub fn options(&self) -> Result<Option<flutter_coordinator::dashboard::DashboardOptions>> {
         use flutter_coordinator::dashboard;
         let Some(a) = &self.http else { return Ok(None) };
-        let addr = dashboard::parse_addr(a)?;
-        dashboard::check_bind(addr, self.http_public)?;
+        let addr = dashboard::parse_addr(a).map_err(|e| anyhow!("--http {e}"))?;
+        dashboard::check_bind(addr, self.http_public)
+            .map_err(|e| anyhow!("--http {e}: serving it there needs --http-public"))?;
         Ok(Some(dashboard::DashboardOptions {
             addr,
             public: self.http_public,
             sweep: None,
         }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn http(addr: &str, public: bool) -> HttpArgs {
+        HttpArgs {
+            http: Some(addr.into()),
+            http_public: public,
+        }
+    }
+
+    /// A refused dashboard address names the option it came from, and the way out.
+    #[test]
+    fn a_refused_dashboard_address_names_the_flags() {
+        let e = http("localhost:x", false)
+            .options()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--http \"localhost:x\": not an address (give IP:PORT"),
+            "{e}"
+        );
+        let e = http("0.0.0.0:8080", false)
+            .options()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--http 0.0.0.0:8080: not a loopback address")
+                && e.ends_with("serving it there needs --http-public"),
+            "{e}"
+        );
+        let o = http("0.0.0.0:8080", true).options().unwrap().unwrap();
+        assert!(o.public && !o.addr.ip().is_loopback());
+        let o = http("8080", false).options().unwrap().unwrap();
+        assert_eq!(o.addr, "127.0.0.1:8080".parse().unwrap());
+        assert!(HttpArgs::default().options().unwrap().is_none());
     }
 }

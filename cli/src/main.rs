@@ -1,18 +1,20 @@
 //! The `flutter` command: parses the arguments and wires the parts. The subcommands
-//! live in their modules (`commands`: modes, point, sweep; `tsd_cmd`: steady, forced;
-//! `static_cmd`, `refit`; `wiring`: the bus, the embedded workers, monitor); the work
-//! itself in the libraries (flutter-coordinator, flutter-engine, flutter-analysis).
+//! live in their modules (`commands`: modes, point; `sweep_cmd`: sweep; `pk_cmd`: pk;
+//! `tsd_cmd`: steady, forced; `static_cmd`, `refit`; `wiring`: the bus, the embedded
+//! workers, monitor); the work itself in the libraries (flutter-coordinator,
+//! flutter-engine, flutter-analysis).
 //! The seed paper's reproduction is another binary, flutter-validation.
 
 mod args;
 mod commands;
+mod pk_cmd;
 mod progress;
 mod refit;
 mod static_cmd;
+mod sweep_cmd;
 mod tsd_cmd;
 mod wiring;
 
-use args::LinearArg;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -51,30 +53,11 @@ enum Command {
     },
     /// Linear flutter point by the p-k method (strip theory with Prandtl-Glauert, or the
     /// doublet lattice); writes the scan as an F06 FLUTTER SUMMARY into --out.
-    Pk {
-        case: PathBuf,
-        /// Free-stream Mach number.
-        #[arg(long, allow_negative_numbers = true)]
-        mach: f64,
-        /// Free-stream velocity, m/s (default: the case's velocity rule).
-        #[arg(long)]
-        velocity: Option<f64>,
-        /// Use R.T. Jones' two-lag approximation of C(k) instead of the exact function.
-        #[arg(long)]
-        jones: bool,
-        /// Linear aerodynamics.
-        #[arg(long, value_enum, default_value = "strip")]
-        aero: LinearArg,
-        /// Directory of the F06 summary (default out/<case name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        #[arg(long)]
-        json: bool,
-    },
+    Pk(pk_cmd::PkArgs),
     /// One coupled time integration from the case's initial modal deflection.
     Point(commands::PointArgs),
     /// The flutter boundary: for each Mach number, the search in Q to neutral stability.
-    Sweep(commands::SweepArgs),
+    Sweep(sweep_cmd::SweepArgs),
     /// Live view of running sweeps: workers, the job on each, progress, latest q,
     /// damping so far, finished flutter points.
     Monitor(wiring::MonitorArgs),
@@ -110,35 +93,22 @@ fn main() -> ExitCode {
         default_hook(info)
     }));
     let cli = Cli::parse();
+    // Every command ends with success or an error, but a sweep stopped by a signal
+    // ends with that signal's status.
+    let ok = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
     let result = match cli.command {
-        Command::Modes { case, json } => commands::modes(&case, json),
-        Command::Pk {
-            case,
-            mach,
-            velocity,
-            jones,
-            aero,
-            out,
-            json,
-        } => flutter_coordinator::linear::pk_command(&flutter_coordinator::linear::PkArgs {
-            case,
-            mach,
-            velocity,
-            jones,
-            aero: aero.into(),
-            out,
-            json,
-        }),
-        Command::Point(a) => commands::point(&a),
-        Command::Sweep(a) => commands::sweep(&a),
-        Command::Monitor(a) => wiring::monitor(a),
-        Command::Steady(a) => tsd_cmd::steady(&a),
-        Command::Forced(a) => tsd_cmd::forced(&a),
-        Command::Static(a) => static_cmd::static_command(&a),
-        Command::Refit { files } => refit::refit_command(&files),
+        Command::Modes { case, json } => ok(commands::modes(&case, json)),
+        Command::Pk(a) => ok(pk_cmd::pk(&a)),
+        Command::Point(a) => ok(commands::point(&a)),
+        Command::Sweep(a) => sweep_cmd::sweep(&a),
+        Command::Monitor(a) => ok(wiring::monitor(a)),
+        Command::Steady(a) => ok(tsd_cmd::steady(&a)),
+        Command::Forced(a) => ok(tsd_cmd::forced(&a)),
+        Command::Static(a) => ok(static_cmd::static_command(&a)),
+        Command::Refit { files } => ok(refit::refit_command(&files)),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("flutter: error: {e:#}");
             ExitCode::from(2)

@@ -43,9 +43,7 @@ pub fn static_command(a: &StaticArgs) -> Result<()> {
         bail!("--q {q_pa}: the dynamic pressure must be finite and not negative, Pa");
     }
     if let Some(a) = alpha_deg {
-        if !(a.is_finite() && a.abs() <= 10.0) {
-            bail!("--alpha {a}: must be finite, within +-10 degrees");
-        }
+        crate::tsd_cmd::check_alpha(a)?;
         case.flow.alpha_deg = a;
     }
     let spec = run_spec(&case, &model, mach, q_pa.max(1e-9), AeroModel::Tsd)

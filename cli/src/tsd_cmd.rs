@@ -22,6 +22,7 @@ use flutter_engine::aero::tsd::{
     ForcedMotion, ForcedSpec, GridSpec, Harmonic, Loads, Solver, SteadyProgress, TsdConfig,
 };
 use flutter_engine::structure::modal_model;
+use flutter_proto::limits::{self, MachRange};
 use flutter_proto::Case;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -93,12 +94,20 @@ fn load_case(path: &Path) -> Result<Case> {
     Case::from_file(path).with_context(|| format!("CASE {}", path.display()))
 }
 
-/// `--mach` of a command that solves a TSD flow (`steady`, `forced`, `static`): a
-/// compressible free stream up to the solver's limit.
+/// `--mach` of a command that solves a TSD flow (`steady`, `forced`, `static`): the
+/// TSD solver's range, [`MachRange::TSD`].
 pub fn check_tsd_mach(mach: f64) -> Result<()> {
-    let max = flutter_engine::aero::tsd::MAX_MACH;
-    if !(mach.is_finite() && mach > 0.0 && mach <= max) {
-        bail!("--mach {mach}: must lie in (0, {max}] (TSD is a small-disturbance theory; M > {max} is outside it)");
+    MachRange::TSD
+        .check(mach)
+        .map_err(|reason| anyhow::anyhow!("--mach {mach}: {reason}"))
+}
+
+/// `--alpha` of a command that solves a TSD flow: |alpha| up to
+/// [`limits::MAX_ALPHA_DEG`], degrees, as a case's `flow.alpha_deg`.
+pub fn check_alpha(alpha_deg: f64) -> Result<()> {
+    let max = limits::MAX_ALPHA_DEG;
+    if !(alpha_deg.is_finite() && alpha_deg.abs() <= max) {
+        bail!("--alpha {alpha_deg}: must be finite, |alpha| <= {max} degrees");
     }
     Ok(())
 }
@@ -113,9 +122,7 @@ fn solver_config(
 ) -> Result<TsdConfig> {
     check_tsd_mach(mach)?;
     let alpha_deg = alpha.unwrap_or(case.flow.alpha_deg);
-    if !(alpha_deg.is_finite() && alpha_deg.abs() <= 20.0) {
-        bail!("--alpha {alpha_deg}: must be finite, |alpha| <= 20 degrees");
-    }
+    check_alpha(alpha_deg)?;
     let grid_name = grid.unwrap_or(case.tsd.grid.name());
     let spec = GridSpec::by_name(grid_name).with_context(|| format!("--grid {grid_name:?}"))?;
     // The case's flow exactly as a run sets it up, then this command's overrides.

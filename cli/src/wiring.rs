@@ -1,5 +1,6 @@
 //! Wiring of the bus executor for `flutter sweep` and of `flutter monitor`: the Zenoh
-//! sessions, the embedded local workers, the signal handler.
+//! sessions, the embedded local workers, the wait for remote workers, the monitor's
+//! text view.
 //!
 //! With no endpoint the sweep runs on the embedded default: a peer session on
 //! `tcp/127.0.0.1:<free port>` (multicast scouting off) with local workers in this
@@ -9,21 +10,28 @@
 
 use crate::args::{BusArgs, HttpArgs};
 use anyhow::{bail, Context, Result};
-use flutter_coordinator::bus::monitor::{run_monitor, MonitorOptions};
+use flutter_coordinator::bus::monitor::{
+    render, render_surface, run_monitor, MonitorOptions, SweepSeen,
+};
 use flutter_coordinator::bus::{BusOptions, LocalWorker, ZenohExecutor};
 use flutter_coordinator::dashboard::{Dashboard, DashboardOptions};
 use flutter_coordinator::exec::Executor;
 use flutter_proto::Case;
 use flutter_worker::runner::{EngineRunner, Runner};
+use flutter_worker::signal::SignalWatch;
 use flutter_worker::{NetOptions, Worker, WorkerOptions};
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use zenoh::Wait;
 
 /// How long a distributed sweep waits for its first worker.
 const FIRST_WORKER_TIMEOUT: Duration = Duration::from_secs(3600);
+
+/// Longest the wait for the first worker goes without looking for a signal.
+const SIGNAL_POLL: Duration = Duration::from_millis(200);
 
 /// A worker of this process (the embedded default's), stopped with its executor.
 #[derive(Debug)]
@@ -72,7 +80,8 @@ fn start_dashboard(
 
 /// The executor of a non-`--local` sweep with id `sweep_id`, keeping its steady flows
 /// in `out/steady` (so that a resumed sweep does not compute them again); with `http`,
-/// the dashboard serving it (started before the workers are waited for).
+/// the dashboard serving it (started before the workers are waited for). The wait for
+/// remote workers ends early on a signal in `signals`.
 pub fn executor(
     case: Arc<Case>,
     workers: usize,
@@ -80,6 +89,7 @@ pub fn executor(
     sweep_id: &str,
     out: &std::path::Path,
     http: Option<&DashboardOptions>,
+    signals: &SignalWatch,
 ) -> Result<(Box<dyn Executor>, Option<Dashboard>)> {
     let mut opts = BusOptions::new(sweep_id);
     opts.steady_dir = Some(out.join("steady"));
@@ -130,57 +140,28 @@ pub fn executor(
         "sweep {sweep_id}: waiting for workers (listen {:?}, connect {:?})",
         bus.listen, bus.connect
     );
-    if ex.wait_for_workers(1, FIRST_WORKER_TIMEOUT) == 0 {
-        bail!(
-            "no worker joined within {} s",
-            FIRST_WORKER_TIMEOUT.as_secs()
-        );
+    if wait_for_first_worker(&ex, signals)? {
+        eprintln!("sweep {sweep_id}: {} workers up", ex.live_workers());
     }
-    eprintln!("sweep {sweep_id}: {} workers up", ex.live_workers());
     Ok((Box::new(ex), dash))
 }
 
-/// Exits with a word on SIGTERM or SIGINT during a sweep (status 143 or 130, the
-/// shells' convention): every finished run is already in `journal` (each is fsync'd
-/// before it is used), so the same command resumes. The process's sessions close with
-/// it, so workers see the coordinator's token go and drop its runs.
-pub fn exit_on_signal(journal: PathBuf) -> Result<()> {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .context("starting the signal handler")?;
-    std::thread::Builder::new()
-        .name("signals".into())
-        .spawn(move || {
-            let got = rt.block_on(async {
-                #[cfg(unix)]
-                {
-                    use tokio::signal::unix::{signal, SignalKind};
-                    let mut term = signal(SignalKind::terminate())?;
-                    tokio::select! {
-                        r = tokio::signal::ctrl_c() => r.map(|()| ("SIGINT", 130)),
-                        _ = term.recv() => Ok(("SIGTERM", 143)),
-                    }
-                }
-                #[cfg(not(unix))]
-                {
-                    tokio::signal::ctrl_c().await.map(|()| ("Ctrl-C", 130))
-                }
-            });
-            match got {
-                Ok((name, code)) => {
-                    eprintln!(
-                        "flutter: {name}: stopping the sweep; its finished runs are kept in {} \
-                         and the same command resumes it",
-                        journal.display()
-                    );
-                    std::process::exit(code);
-                }
-                Err(e) => tracing::warn!("no signal handler: {e}"),
-            }
-        })
-        .context("starting the signal handler")?;
-    Ok(())
+/// Waits for the first remote worker, at most [`FIRST_WORKER_TIMEOUT`]: true once one
+/// is up, false if SIGINT/SIGTERM came first (the sweep then stops at once).
+fn wait_for_first_worker(ex: &ZenohExecutor, signals: &SignalWatch) -> Result<bool> {
+    let t0 = Instant::now();
+    while ex.wait_for_workers(1, SIGNAL_POLL) == 0 {
+        if signals.received().is_some() {
+            return Ok(false);
+        }
+        if t0.elapsed() >= FIRST_WORKER_TIMEOUT {
+            bail!(
+                "no worker joined within {} s",
+                FIRST_WORKER_TIMEOUT.as_secs()
+            );
+        }
+    }
+    Ok(true)
 }
 
 /// Arguments of `flutter monitor`.
@@ -265,7 +246,6 @@ pub fn monitor(a: MonitorArgs) -> Result<()> {
     let opts = MonitorOptions {
         sweep,
         duration: seconds.map(Duration::from_secs_f64),
-        clear: std::io::IsTerminal::is_terminal(&std::io::stdout()),
         surface_out,
         ..MonitorOptions::default()
     };
@@ -292,7 +272,38 @@ pub fn monitor(a: MonitorArgs) -> Result<()> {
         None => None,
     };
     let stop = AtomicBool::new(false);
+    let clear = std::io::IsTerminal::is_terminal(&std::io::stdout());
     let mut out = std::io::stdout();
-    run_monitor(&session, &opts, &mut out, &stop)?;
+    run_monitor(&session, &opts, &stop, &mut |seen| {
+        draw(&mut out, clear, seen)
+    })?;
+    Ok(())
+}
+
+/// Prints one redraw of `flutter monitor`: per sweep its view, the surface line of
+/// each running job that has a frame, and a word if the coordinator has been silent
+/// for over 3 s; on a terminal (`clear`), over a cleared screen (ANSI).
+fn draw(out: &mut dyn Write, clear: bool, seen: &[SweepSeen]) -> Result<()> {
+    let mut text = String::new();
+    if clear {
+        text.push_str("\x1b[2J\x1b[H");
+    }
+    for s in seen {
+        text.push_str(&render(&s.view));
+        for f in &s.surfaces {
+            text.push_str(&render_surface(f));
+            text.push('\n');
+        }
+        if s.age > Duration::from_secs(3) {
+            text.push_str(&format!(
+                "  (no view for {:.0} s: coordinator gone?)\n",
+                s.age.as_secs_f64()
+            ));
+        }
+    }
+    text.push('\n');
+    out.write_all(text.as_bytes())
+        .context("writing the monitor view")?;
+    out.flush().ok();
     Ok(())
 }

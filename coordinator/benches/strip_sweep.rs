@@ -3,7 +3,7 @@
 //! --bench strip_sweep`. Prints medians over repeated runs.
 
 use flutter_analysis::evaluate::evaluate_run;
-use flutter_coordinator::driver::{run_sweep, SweepSetup};
+use flutter_coordinator::driver::{run_sweep, SweepEnd, SweepSetup};
 use flutter_coordinator::local::LocalExecutor;
 use flutter_engine::aeroelastic::{collect_run, RunCollector, RunContext};
 use flutter_engine::plan::run_spec;
@@ -60,8 +60,17 @@ fn main() {
             let mut ex = LocalExecutor::new(Arc::new(case.clone()), threads, RunContext::default())
                 .expect("executor");
             let t0 = Instant::now();
-            let out =
-                run_sweep(&setup, &model, &mut ex, None, Vec::new(), &mut |_| {}).expect("sweep");
+            let out = run_sweep(
+                &setup,
+                &model,
+                &mut ex,
+                None,
+                Vec::new(),
+                &mut |_| {},
+                std::future::pending(),
+            )
+            .and_then(SweepEnd::into_outcomes)
+            .expect("sweep");
             times.push(t0.elapsed().as_secs_f64());
             runs = out.iter().map(|o| o.runs.len()).sum();
         }

@@ -23,7 +23,9 @@ use flutter_proto::record::JournalEntry;
 use flutter_proto::wire::{DampingPoint, MachStatus, SweepStatus};
 use flutter_proto::{AeroModel, Case, RunRecord, RunSpec};
 use std::collections::HashMap;
+use std::future::Future;
 use std::sync::mpsc;
+use std::task::Waker;
 use std::thread;
 use std::time::Duration;
 
@@ -83,6 +85,33 @@ impl SweepSetup {
 }
 
 impl SweepSetup {
+    /// Refuses a standard-atmosphere sweep (no velocity rule in the case) with a Mach
+    /// number at which an end of the case's Q range has no matched flight point: every
+    /// Q the search may try must have one.
+    pub fn check_flight_points(&self) -> Result<()> {
+        let case = &self.case;
+        let Some(&first) = self.machs.first() else {
+            return Ok(());
+        };
+        if case.flow.velocity_m_s(first).is_some() {
+            return Ok(());
+        }
+        for &m in &self.machs {
+            for (field, q) in [
+                ("sweep.q_min_pa", case.sweep.q_min_pa),
+                ("sweep.q_max_pa", case.sweep.q_max_pa),
+            ] {
+                flutter_engine::plan::flight_condition(case, m, q).with_context(|| {
+                    format!(
+                        "case {:?}: {field} = {q} Pa at Mach {m}: narrow the case's Q range or its Mach numbers",
+                        case.name
+                    )
+                })?;
+            }
+        }
+        Ok(())
+    }
+
     /// The sweep's id on the bus: the case name and the sweep key (a key chunk).
     pub fn sweep_id(&self) -> String {
         let name: String = self.case.name.chars().take(64).collect();
@@ -196,8 +225,37 @@ pub struct MachOutcome {
     pub runs: Vec<(RunRecord, RunFit)>,
 }
 
-/// Runs the sweep to the end. `resumed` are journal entries of earlier attempts (those
-/// of another sweep key are ignored); each finished run is appended to `journal`.
+/// How [`run_sweep`] ended.
+#[derive(Debug)]
+pub enum SweepEnd {
+    /// Every Mach number's search ended: the outcomes, in the order of
+    /// [`SweepSetup::machs`].
+    Finished(Vec<MachOutcome>),
+    /// The shutdown input completed first. The sweep handed out no more runs and
+    /// waited for none; every run that came back before is in the journal (each is
+    /// fsync'd before it is used), so the same sweep resumes from it. Runs still out
+    /// are dropped with the executor.
+    Stopped,
+}
+
+impl SweepEnd {
+    /// The outcomes of a finished sweep; an error for a stopped one (for callers whose
+    /// shutdown input never completes, such as `std::future::pending()`).
+    pub fn into_outcomes(self) -> Result<Vec<MachOutcome>> {
+        match self {
+            SweepEnd::Finished(o) => Ok(o),
+            SweepEnd::Stopped => bail!("the sweep was stopped before its end"),
+        }
+    }
+}
+
+/// Runs the sweep to the end, or until `shutdown` completes (as mini-redis's
+/// `run(listener, shutdown)`; e.g. on SIGINT/SIGTERM, or `std::future::pending()` for
+/// no shutdown). `resumed` are journal entries of earlier attempts (those of another
+/// sweep key are ignored); each finished run is appended to `journal`.
+///
+/// The driver is synchronous: it polls `shutdown` (without a waker) before each step
+/// and at least every [`SHUTDOWN_POLL`] while it waits for runs.
 pub fn run_sweep(
     setup: &SweepSetup,
     model: &ModalModel,
@@ -205,7 +263,15 @@ pub fn run_sweep(
     mut journal: Option<&mut Journal>,
     resumed: Vec<JournalEntry>,
     observe: &mut dyn FnMut(SweepEvent<'_>),
-) -> Result<Vec<MachOutcome>> {
+    shutdown: impl Future<Output = ()>,
+) -> Result<SweepEnd> {
+    let mut shutdown = std::pin::pin!(shutdown);
+    let mut shut_down = || {
+        shutdown
+            .as_mut()
+            .poll(&mut std::task::Context::from_waker(Waker::noop()))
+            .is_ready()
+    };
     let key = setup.sweep_key();
     let sp = &setup.case.sweep;
     let mut searches = Vec::with_capacity(setup.machs.len());
@@ -246,6 +312,9 @@ pub fn run_sweep(
     let mut outstanding: HashMap<u64, (usize, RunSpec)> = HashMap::new();
 
     loop {
+        if shut_down() {
+            return Ok(SweepEnd::Stopped);
+        }
         // Hand out everything the searches want, replaying journalled runs at once.
         let mut progressed = true;
         while progressed {
@@ -310,7 +379,14 @@ pub fn run_sweep(
             continue;
         }
         let rec = if fits.in_flight == 0 {
-            executor.next_done().context("waiting for a run")?
+            // Only runs outstanding: wait for one, looking at `shutdown` meanwhile.
+            match executor
+                .next_done_timeout(SHUTDOWN_POLL)
+                .context("waiting for a run")?
+            {
+                Some(rec) => rec,
+                None => continue,
+            }
         } else {
             // Runs and fits both outstanding: wait for whichever comes first.
             match executor
@@ -355,11 +431,14 @@ pub fn run_sweep(
             bail!("Mach {}: the search stopped without a result", o.mach);
         }
     }
-    Ok(outcomes)
+    Ok(SweepEnd::Finished(outcomes))
 }
 
 /// How long the driver waits on runs or fits before looking at the other.
 const POLL: Duration = Duration::from_millis(2);
+
+/// Longest the driver waits on runs alone before looking at its shutdown input again.
+pub const SHUTDOWN_POLL: Duration = Duration::from_millis(100);
 
 /// Threads of the fit pool: the machine's cores, at most 4.
 fn fit_threads() -> usize {
@@ -514,11 +593,20 @@ mod tests {
         };
         let mut ex = LocalExecutor::new(Arc::new(case.clone()), 2, RunContext::default()).unwrap();
         let mut submitted = 0;
-        let out = run_sweep(&setup, &model, &mut ex, journal, resumed, &mut |e| {
-            if matches!(e, SweepEvent::Submitted { .. }) {
-                submitted += 1;
-            }
-        })
+        let out = run_sweep(
+            &setup,
+            &model,
+            &mut ex,
+            journal,
+            resumed,
+            &mut |e| {
+                if matches!(e, SweepEvent::Submitted { .. }) {
+                    submitted += 1;
+                }
+            },
+            std::future::pending(),
+        )
+        .and_then(SweepEnd::into_outcomes)
         .unwrap();
         (out, submitted)
     }
@@ -689,7 +777,17 @@ mod tests {
             full_records: false,
         };
         let mut ex = LocalExecutor::new(Arc::new(case.clone()), 2, RunContext::default()).unwrap();
-        let out = run_sweep(&setup, &model, &mut ex, None, Vec::new(), &mut |_| {}).unwrap();
+        let out = run_sweep(
+            &setup,
+            &model,
+            &mut ex,
+            None,
+            Vec::new(),
+            &mut |_| {},
+            std::future::pending(),
+        )
+        .and_then(SweepEnd::into_outcomes)
+        .unwrap();
         let mut failures = Vec::new();
         let mut total_steps = 0;
         for (o, (mach, stored)) in out.iter().zip(STORED) {
@@ -719,6 +817,66 @@ mod tests {
             failures.push(format!("{total_steps} steps in all"));
         }
         assert!(failures.is_empty(), "{failures:?}");
+    }
+
+    /// A sweep whose shutdown input completes part-way stops, with every run that came
+    /// back in its journal; the same sweep resumed from it recomputes none of them and
+    /// reaches the uninterrupted boundary, bit for bit.
+    #[test]
+    fn a_shut_down_sweep_keeps_its_journal_and_resumes() {
+        let case = goland();
+        let machs = [0.0, 0.5];
+        let (full, n_full) = sweep(&case, &machs, None, Vec::new());
+        let dir = std::env::temp_dir().join(format!("flutter-shutdown-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("journal.bin");
+        let (mut j, prior) = Journal::open(&path).unwrap();
+        let model = modal_model(&case).unwrap();
+        let setup = SweepSetup {
+            case: case.clone(),
+            aero: AeroModel::Strip,
+            machs: machs.to_vec(),
+            hints_q_pa: crate::linear::pk_hints(&case, &model, &machs),
+            full_records: false,
+        };
+        let mut ex = LocalExecutor::new(Arc::new(case.clone()), 2, RunContext::default()).unwrap();
+        let finished = std::cell::Cell::new(0usize);
+        let end = run_sweep(
+            &setup,
+            &model,
+            &mut ex,
+            Some(&mut j),
+            prior,
+            &mut |e| {
+                if matches!(e, SweepEvent::Finished { .. }) {
+                    finished.set(finished.get() + 1);
+                }
+            },
+            std::future::poll_fn(|_| {
+                if finished.get() >= 3 {
+                    std::task::Poll::Ready(())
+                } else {
+                    std::task::Poll::Pending
+                }
+            }),
+        )
+        .unwrap();
+        assert!(matches!(end, SweepEnd::Stopped), "{end:?}");
+        drop((j, ex));
+        let (mut j, prior) = Journal::open(&path).unwrap();
+        let kept = prior.len();
+        assert!((3..n_full).contains(&kept), "{kept} of {n_full} runs kept");
+        let (resumed, n_resumed) = sweep(&case, &machs, Some(&mut j), prior);
+        assert_eq!(
+            n_resumed,
+            n_full - kept,
+            "the resumed sweep recomputed runs"
+        );
+        for (a, b) in full.iter().zip(&resumed) {
+            assert_eq!(q_f(a).to_bits(), q_f(b).to_bits());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// A sweep interrupted after some runs and resumed from its journal recomputes no

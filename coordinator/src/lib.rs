@@ -5,7 +5,8 @@
 //! * [`driver`]: the sweep loop (searches, journal, executor).
 //! * [`exec`]: the executor trait; [`local`]: the in-process executor; [`bus`]: the
 //!   executor over Zenoh (its local workers, if any, are started by the caller).
-//! * [`journal`]: the fsync'd append-only journal that makes sweeps resumable.
+//! * [`journal`]: the fsync'd append-only journal that makes sweeps resumable;
+//!   [`resume`]: the resume policy (what a sweep replays, re-runs or refuses).
 //! * [`atomic`]: the one atomic file write (outputs, steady flows, journal rewrite).
 //! * [`linear`]: the linear p-k reference (strip theory, doublet lattice).
 //! * [`output`], [`plots`], [`f06_out`]: boundary.json / boundary.csv / time
@@ -27,3 +28,4 @@ pub mod local;
 pub mod output;
 pub mod par;
 pub mod plots;
+pub mod resume;

@@ -1,17 +1,16 @@
 //! The linear reference: p-k flutter by Theodorsen strip theory with Prandtl-Glauert
 //! compressibility (the bracket of every sweep's search), or by the doublet-lattice
 //! method (what users compare with NASTRAN SOL 145 / ZAERO), for `flutter pk` and the
-//! linear curve of a sweep's boundary.
+//! linear curve of a sweep's boundary. The numerics only: the command that prints
+//! them is the `flutter` binary's.
 
-use crate::output::DAMPING_CONVENTION;
 use anyhow::{bail, Context, Result};
 use flutter_engine::aero::dlm::{pk_flutter_dlm, DlmGaf, DlmOptions};
 use flutter_engine::aero::strip::pk::{pk_flutter, PkFlutterOutcome, PkFlutterResult, PkOptions};
 use flutter_engine::aero::strip::{StripOptions, TheodorsenModel};
 use flutter_engine::structure::ModalModel;
+use flutter_proto::limits::MachRange;
 use flutter_proto::Case;
-use serde_json::json;
-use std::path::PathBuf;
 
 /// Aerodynamics of the linear p-k reference.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,6 +34,13 @@ impl LinearAero {
         match self {
             LinearAero::Strip => "STRIP P-K",
             LinearAero::Dlm => "DLM P-K",
+        }
+    }
+    /// The Mach numbers the method takes: [`MachRange::STRIP`] or [`MachRange::DLM`].
+    pub fn mach_range(self) -> MachRange {
+        match self {
+            LinearAero::Strip => MachRange::STRIP,
+            LinearAero::Dlm => MachRange::DLM,
         }
     }
 }
@@ -121,8 +127,9 @@ pub fn pk_case(
     Ok((r, v))
 }
 
-/// The p-k search of `aero` at Mach `mach` and velocity `v` (m/s).
-fn linear_pk_at(
+/// The p-k search of `aero` at Mach `mach` and velocity `v` (m/s), with the Q(ik)
+/// table when `aero` is the doublet lattice.
+pub fn linear_pk_at(
     case: &Case,
     model: &ModalModel,
     mach: f64,
@@ -303,175 +310,4 @@ pub fn search_hints(linear: &LinearSolutions, aero: flutter_proto::AeroModel) ->
                 .collect()
         }
     }
-}
-
-/// Arguments of `flutter pk`.
-#[derive(Debug, Clone)]
-pub struct PkArgs {
-    pub case: PathBuf,
-    pub mach: f64,
-    pub velocity: Option<f64>,
-    pub jones: bool,
-    /// The linear aerodynamics.
-    pub aero: LinearAero,
-    /// Directory of the F06 summary (default out/<case name>).
-    pub out: Option<PathBuf>,
-    pub json: bool,
-}
-
-/// `flutter pk CASE --mach M [--velocity V] [--aero strip|dlm]`: prints the flutter point
-/// and its scan, and writes the scan as an F06 flutter summary.
-pub fn pk_command(a: &PkArgs) -> Result<()> {
-    let (mach, json_out, jones) = (a.mach, a.json, a.jones);
-    let case = Case::from_file(&a.case)?;
-    let aero = a.aero;
-    if !(mach.is_finite() && (0.0..1.0).contains(&mach)) {
-        bail!(
-            "--mach {mach}: must lie in [0, 1): {} p-k is a subsonic method",
-            aero.name()
-        );
-    }
-    if let Some(v) = a.velocity {
-        if !(v.is_finite() && v > 0.0) {
-            bail!("--velocity {v}: must be positive, m/s");
-        }
-    }
-    if jones && aero == LinearAero::Dlm {
-        bail!("--jones: R.T. Jones' C(k) belongs to strip theory, not to --aero dlm");
-    }
-    let model =
-        flutter_engine::structure::modal_model(&case).context("building the structural model")?;
-    let (res, gaf, v) = match a.velocity {
-        Some(v) => {
-            let (r, g) = linear_pk_at(&case, &model, mach, v, aero, jones)?;
-            (r, g, v)
-        }
-        None => linear_pk(&case, &model, mach, aero, jones)?,
-    };
-    let (method, dlm_info) = match &gaf {
-        None => {
-            let ck = if jones {
-                "R.T. Jones approximation"
-            } else {
-                "exact (Hankel functions)"
-            };
-            (
-                format!("p-k, Theodorsen strip theory, C(k) {ck}, Prandtl-Glauert"),
-                None,
-            )
-        }
-        Some(gaf) => (
-            format!(
-                "p-k, doublet lattice ({} boxes, quartic kernel, Q(ik) at {} reduced frequencies, linear in k)",
-                gaf.boxes,
-                gaf.ks.len()
-            ),
-            Some(json!({"boxes": gaf.boxes, "k_table": gaf.ks})),
-        ),
-    };
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&case.name));
-    let f06_name = format!("pk-mach-{mach:.4}-{}.f06", aero.name());
-    let summary = crate::f06_out::pk_summary(&case.name, aero.f06_label(), 1, &res.scan);
-    crate::output::write_file(&out, &f06_name, &crate::f06_out::f06_text(&[summary]))?;
-    eprintln!("F06 flutter summary: {}", out.join(&f06_name).display());
-    let b_ref = res.scan.b_ref_m;
-    let table: Vec<_> = res
-        .scan
-        .points
-        .iter()
-        .map(|p| {
-            json!({
-                "q_pa": p.q_pa,
-                "density_kg_m3": p.density_kg_m3,
-                "modes": p.roots.iter().map(|r| json!({
-                    "mode": r.mode + 1,
-                    "frequency_hz": r.frequency_hz,
-                    "damping_ratio": r.damping_ratio,
-                    "reduced_frequency": r.reduced_frequency,
-                })).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
-    let (status, point) = match res.outcome {
-        PkFlutterOutcome::Flutter(fp) => (
-            "flutter",
-            json!({
-                "q_flutter_pa": fp.q_flutter_pa,
-                "velocity_m_s": fp.velocity_m_s,
-                "density_kg_m3": fp.density_kg_m3,
-                "frequency_hz": fp.frequency_hz,
-                "reduced_frequency": fp.reduced_frequency,
-                "critical_mode": fp.mode + 1,
-            }),
-        ),
-        PkFlutterOutcome::NoFlutterInRange => ("no-flutter-in-range", json!(null)),
-        PkFlutterOutcome::UnstableAtLowerBound {
-            mode,
-            damping_ratio,
-        } => (
-            "unstable-at-minimum",
-            json!({"critical_mode": mode + 1, "damping_ratio_at_q_min": damping_ratio}),
-        ),
-    };
-    if json_out {
-        let v = json!({
-            "case": case.name,
-            "mach": mach,
-            "velocity_m_s": v,
-            "aero": aero.name(),
-            "method": method,
-            "dlm": dlm_info,
-            "f06": out.join(&f06_name),
-            "reference_semichord_m": b_ref,
-            "damping_convention": DAMPING_CONVENTION,
-            "status": status,
-            "flutter": point,
-            "table": table,
-        });
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(());
-    }
-    println!("Case {}: {method}", case.name);
-    println!("Mach {mach}, V = {v} m/s, reduced frequency k = omega b / V with b = {b_ref} m");
-    match res.outcome {
-        PkFlutterOutcome::Flutter(fp) => println!(
-            "flutter: Q_f = {:.1} Pa, rho = {:.5} kg/m^3, f = {:.4} Hz, k = {:.4}, critical mode {}",
-            fp.q_flutter_pa,
-            fp.density_kg_m3,
-            fp.frequency_hz,
-            fp.reduced_frequency,
-            fp.mode + 1
-        ),
-        PkFlutterOutcome::NoFlutterInRange => println!(
-            "no flutter between {} and {} Pa",
-            case.sweep.q_min_pa, case.sweep.q_max_pa
-        ),
-        PkFlutterOutcome::UnstableAtLowerBound { mode, damping_ratio } => println!(
-            "mode {} already unstable at Q = {} Pa (damping ratio {damping_ratio:.5})",
-            mode + 1,
-            case.sweep.q_min_pa
-        ),
-    }
-    let n = res.scan.points.first().map_or(0, |p| p.roots.len());
-    print!("{:>10}", "Q (Pa)");
-    for m in 0..n {
-        print!(
-            " {:>9} {:>9}",
-            format!("f{} Hz", m + 1),
-            format!("zeta{}", m + 1)
-        );
-    }
-    println!();
-    for p in res.scan.points.iter().step_by(4) {
-        print!("{:>10.1}", p.q_pa);
-        for r in &p.roots {
-            print!(" {:>9.4} {:>9.5}", r.frequency_hz, r.damping_ratio);
-        }
-        println!();
-    }
-    println!("({DAMPING_CONVENTION})");
-    Ok(())
 }

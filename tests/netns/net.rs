@@ -36,20 +36,8 @@ fn router(endpoint: &str) -> Result<(), String> {
         .enable_all()
         .build()
         .map_err(|e| e.to_string())?;
-    rt.block_on(async {
-        #[cfg(unix)]
-        {
-            use tokio::signal::unix::{signal, SignalKind};
-            let mut term = signal(SignalKind::terminate()).map_err(|e| e.to_string())?;
-            tokio::select! {
-                _ = tokio::signal::ctrl_c() => {}
-                _ = term.recv() => {}
-            }
-        }
-        #[cfg(not(unix))]
-        let _ = tokio::signal::ctrl_c().await;
-        Ok::<_, String>(())
-    })?;
+    rt.block_on(flutter_worker::signal::stop_signal())
+        .map_err(|e| e.to_string())?;
     eprintln!("router stopping");
     Ok(())
 }

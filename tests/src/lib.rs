@@ -16,7 +16,7 @@
 
 use anyhow::{anyhow, Context, Result};
 use flutter_analysis::search::SearchStatus;
-use flutter_coordinator::driver::{run_sweep, MachOutcome, SweepEvent, SweepSetup};
+use flutter_coordinator::driver::{run_sweep, MachOutcome, SweepEnd, SweepEvent, SweepSetup};
 use flutter_coordinator::exec::Executor;
 use flutter_coordinator::local::LocalExecutor;
 use flutter_engine::aeroelastic::RunContext;
@@ -434,9 +434,16 @@ pub fn sweep_on(
     model: &ModalModel,
     ex: &mut dyn Executor,
 ) -> Result<Vec<MachOutcome>> {
-    run_sweep(setup, model, ex, None, Vec::new(), &mut |_: SweepEvent<
-        '_,
-    >| {})
+    run_sweep(
+        setup,
+        model,
+        ex,
+        None,
+        Vec::new(),
+        &mut |_: SweepEvent<'_>| {},
+        std::future::pending(),
+    )
+    .and_then(SweepEnd::into_outcomes)
 }
 
 /// The reference: the same sweep on the in-process executor.

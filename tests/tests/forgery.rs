@@ -10,7 +10,7 @@
 //! no lease lost, and every forgery refused.
 
 use flutter_coordinator::bus::{BusOptions, ZenohExecutor};
-use flutter_coordinator::driver::{run_sweep, SweepEvent};
+use flutter_coordinator::driver::{run_sweep, SweepEnd, SweepEvent};
 use flutter_coordinator::journal::Journal;
 use flutter_proto::codec;
 use flutter_proto::keys;
@@ -276,7 +276,9 @@ fn forged_messages_of_every_kind_leave_the_sweep_and_the_journal_untouched() {
             Some(&mut j),
             prior,
             &mut |_: SweepEvent<'_>| {},
+            std::future::pending(),
         )
+        .and_then(SweepEnd::into_outcomes)
         .expect("the attacked sweep");
         (out, ex)
     });

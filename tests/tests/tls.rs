@@ -16,7 +16,7 @@
 //! Nothing here is optional: without openssl, or in a binary without TLS, it fails.
 
 use flutter_coordinator::bus::{BusOptions, ZenohExecutor};
-use flutter_coordinator::driver::{run_sweep, SweepEvent};
+use flutter_coordinator::driver::{run_sweep, SweepEnd, SweepEvent};
 use flutter_tests::tls::{client_file, deploy, gen_certs};
 use flutter_tests::*;
 use flutter_worker::NetOptions;
@@ -207,11 +207,20 @@ fn tls_router_refuses_strangers_and_its_access_control_keeps_jobs_from_non_worke
 
     let (tx, rx) = mpsc::channel::<(u64, String)>();
     let sweep = std::thread::spawn(move || {
-        let out = run_sweep(&setup, &model, &mut ex, None, Vec::new(), &mut |e| {
-            if let SweepEvent::Finished { job_id, worker, .. } = e {
-                let _ = tx.send((job_id, worker.to_string()));
-            }
-        });
+        let out = run_sweep(
+            &setup,
+            &model,
+            &mut ex,
+            None,
+            Vec::new(),
+            &mut |e| {
+                if let SweepEvent::Finished { job_id, worker, .. } = e {
+                    let _ = tx.send((job_id, worker.to_string()));
+                }
+            },
+            std::future::pending(),
+        )
+        .and_then(SweepEnd::into_outcomes);
         ex.shutdown();
         out
     });

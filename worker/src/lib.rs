@@ -8,10 +8,13 @@
 //!   sample [`runner::Batcher`].
 //! * [`service`]: the [`service::Worker`], one file a job (liveliness token, claims, streaming,
 //!   acknowledged results, cancellation).
+//! * [`signal`]: waiting for SIGINT/SIGTERM, shared by the binaries (this crate's, the
+//!   `flutter` command's and the test harness's).
 
 pub mod net;
 pub mod runner;
 pub mod service;
+pub mod signal;
 
 pub use flutter_engine::aeroelastic::steady_wire as steady;
 pub use flutter_proto::complaints;

@@ -2,6 +2,7 @@
 
 use clap::Parser;
 use flutter_worker::runner::EngineRunner;
+use flutter_worker::signal::StopSignal;
 use flutter_worker::{NetOptions, Worker, WorkerOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -130,17 +131,15 @@ fn run(a: Args) -> anyhow::Result<()> {
         .enable_all()
         .build()?;
     let why = rt.block_on(async {
-        #[cfg(unix)]
-        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+        let stop = flutter_worker::signal::stop_signal();
+        tokio::pin!(stop);
         let mut tick = tokio::time::interval(Duration::from_millis(500));
         loop {
-            #[cfg(unix)]
-            let terminated = term.recv();
-            #[cfg(not(unix))]
-            let terminated = std::future::pending::<Option<()>>();
             tokio::select! {
-                _ = tokio::signal::ctrl_c() => return Ok::<_, std::io::Error>("interrupted"),
-                _ = terminated => return Ok("terminated"),
+                s = &mut stop => return s.map(|s| match s {
+                    StopSignal::Interrupt => "interrupted",
+                    StopSignal::Terminate => "terminated",
+                }),
                 _ = tick.tick() => if worker.is_finished() { return Ok("a slot thread ended") },
             }
         }

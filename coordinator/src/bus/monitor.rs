@@ -1,4 +1,6 @@
-//! `flutter monitor`: a live text view of the sweeps on the bus.
+//! What `flutter monitor` sees: the live state of the sweeps on the bus, handed to the
+//! caller ([`run_monitor`]), and its text form ([`render`], [`render_surface`]); the
+//! command prints it.
 //!
 //! The monitor subscribes only to the coordinators' `view` keys, through a small ring
 //! buffer that drops the oldest view, and the coordinator publishes views with
@@ -19,7 +21,6 @@ use flutter_proto::keys;
 use flutter_proto::wire::{Message, MonitorView, SampleBatch, SurfaceFrame};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -28,6 +29,17 @@ use zenoh::handlers::RingChannel;
 use zenoh::query::ConsolidationMode;
 use zenoh::{Session, Wait};
 use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig};
+
+/// What [`run_monitor`] hands over for one sweep: its latest view, how long ago it came,
+/// and the latest surface frame of each of its running jobs that has one (in the order
+/// of `view.runs`).
+#[derive(Debug, Clone)]
+pub struct SweepSeen {
+    pub view: MonitorView,
+    /// Since the view was received (a coordinator silent for long is likely gone).
+    pub age: Duration,
+    pub surfaces: Vec<SurfaceFrame>,
+}
 
 /// Options of [`run_monitor`].
 #[derive(Debug, Clone)]
@@ -38,8 +50,6 @@ pub struct MonitorOptions {
     pub refresh: Duration,
     /// Stop after this long (default: until `stop`).
     pub duration: Option<Duration>,
-    /// Clear the screen between frames (ANSI), for a terminal.
-    pub clear: bool,
     /// Draw every job's latest surface frame into this directory.
     pub surface_out: Option<PathBuf>,
     /// Shortest interval between two rewrites of one job's surface files.
@@ -52,7 +62,6 @@ impl Default for MonitorOptions {
             sweep: None,
             refresh: Duration::from_millis(500),
             duration: None,
-            clear: false,
             surface_out: None,
             surface_interval: Duration::from_millis(500),
         }
@@ -235,13 +244,16 @@ fn write_fresh_surfaces(
     Ok(())
 }
 
-/// Prints the live view of the sweeps on `session` to `out` until `stop` is set or
-/// `opts.duration` has passed. Returns the number of frames drawn.
+/// Watches the sweeps on `session` until `stop` is set or `opts.duration` has passed,
+/// handing what it sees to `show` whenever a new view has come, at most every
+/// `opts.refresh`: per sweep, its latest view with the latest surface frames of its
+/// running jobs. Returns the number of times `show` was called; an error of `show`
+/// ends the watch.
 pub fn run_monitor(
     session: &Session,
     opts: &MonitorOptions,
-    out: &mut dyn Write,
     stop: &AtomicBool,
+    show: &mut dyn FnMut(&[SweepSeen]) -> anyhow::Result<()>,
 ) -> anyhow::Result<u64> {
     let key = match &opts.sweep {
         Some(s) => {
@@ -317,33 +329,23 @@ pub fn run_monitor(
             write_fresh_surfaces(&surfaces, dir, opts.sweep.is_none(), opts.surface_interval)?;
         }
         if dirty && last_draw.elapsed() >= opts.refresh {
-            let mut text = String::new();
-            if opts.clear {
-                text.push_str("\x1b[2J\x1b[H");
-            }
-            for (v, at) in latest.values() {
-                text.push_str(&render(v));
-                {
-                    let m = surfaces.lock().unwrap();
-                    for r in &v.runs {
-                        if let Some(s) = m.get(&(v.sweep.clone(), r.job_id)) {
-                            text.push_str(&render_surface(&s.frame));
-                            text.push('\n');
-                        }
-                    }
-                }
-                if at.elapsed() > Duration::from_secs(3) {
-                    let _ = writeln!(
-                        text,
-                        "  (no view for {:.0} s: coordinator gone?)",
-                        at.elapsed().as_secs_f64()
-                    );
-                }
-            }
-            text.push('\n');
-            out.write_all(text.as_bytes())
-                .context("writing the monitor view")?;
-            out.flush().ok();
+            let seen: Vec<SweepSeen> = {
+                let m = surfaces.lock().unwrap();
+                latest
+                    .values()
+                    .map(|(v, at)| SweepSeen {
+                        view: v.clone(),
+                        age: at.elapsed(),
+                        surfaces: v
+                            .runs
+                            .iter()
+                            .filter_map(|r| m.get(&(v.sweep.clone(), r.job_id)))
+                            .map(|s| (*s.frame).clone())
+                            .collect(),
+                    })
+                    .collect()
+            };
+            show(&seen)?;
             frames += 1;
             last_draw = Instant::now();
             dirty = false;

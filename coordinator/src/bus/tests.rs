@@ -304,7 +304,7 @@ fn a_late_monitor_sees_the_view_and_the_history_from_step_0() {
             assert_eq!(b.modal(i).0[2], signal(7000.0, b.step[i], 2));
         }
     }
-    let mut out = Vec::new();
+    let mut text = String::new();
     let stop = AtomicBool::new(false);
     let frames = run_monitor(
         &mon,
@@ -312,14 +312,15 @@ fn a_late_monitor_sees_the_view_and_the_history_from_step_0() {
             sweep: Some("t-mon".into()),
             refresh: Duration::from_millis(100),
             duration: Some(Duration::from_millis(600)),
-            clear: false,
             ..MonitorOptions::default()
         },
-        &mut out,
         &stop,
+        &mut |seen| {
+            text.extend(seen.iter().map(|s| render(&s.view)));
+            Ok(())
+        },
     )
     .unwrap();
-    let text = String::from_utf8(out).unwrap();
     assert!(frames >= 2, "{frames} frames");
     assert!(text.contains("run job     5 attempt 1"), "{text}");
     assert!(text.contains("worker local-"), "{text}");

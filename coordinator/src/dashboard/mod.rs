@@ -1,4 +1,4 @@
-//! `--http ADDR`: a live web dashboard of the sweeps on the bus.
+//! A live web dashboard of the sweeps on the bus (the `flutter` command's `--http ADDR`).
 //!
 //! A plain subscriber like the text monitor ([`crate::bus::monitor`]): it subscribes to
 //! the coordinators' `view` and `status` keys and (zenoh-ext AdvancedSubscriber,
@@ -48,15 +48,16 @@ pub struct DashboardOptions {
     pub sweep: Option<String>,
 }
 
-/// Why the dashboard's address (`--http`) is refused.
+/// Why the dashboard's address is refused. The message names the address; the caller
+/// names its own option for it (the `flutter` command's `--http`, `--http-public`).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum AddrError {
     #[error(
-        "--http {0}: not a loopback address; the dashboard has no authentication of its own, \
-         so serving it on another address needs --http-public (see deploy/README.md for a reverse proxy)"
+        "{0}: not a loopback address, and the dashboard has no authentication of its own \
+         (see deploy/README.md for a reverse proxy)"
     )]
     NotLoopback(SocketAddr),
-    #[error("--http {given:?}: not an address (give IP:PORT, e.g. 127.0.0.1:8080): {reason}")]
+    #[error("{given:?}: not an address (give IP:PORT, e.g. 127.0.0.1:8080): {reason}")]
     NotAnAddress { given: String, reason: String },
 }
 
@@ -68,8 +69,8 @@ pub fn check_bind(addr: SocketAddr, public: bool) -> std::result::Result<(), Add
     Ok(())
 }
 
-/// Parses `--http ADDR` (e.g. `127.0.0.1:8080`, `[::1]:8080`, or a bare port meaning
-/// `127.0.0.1:PORT`).
+/// Parses the dashboard's address (e.g. `127.0.0.1:8080`, `[::1]:8080`, or a bare port
+/// meaning `127.0.0.1:PORT`).
 pub fn parse_addr(s: &str) -> std::result::Result<SocketAddr, AddrError> {
     if let Ok(port) = s.parse::<u16>() {
         return Ok(SocketAddr::from(([127, 0, 0, 1], port)));
@@ -108,7 +109,7 @@ impl Dashboard {
             flutter_proto::keys::check_sweep_id(s)?;
         }
         let listener = std::net::TcpListener::bind(opts.addr)
-            .with_context(|| format!("--http {}: cannot listen", opts.addr))?;
+            .with_context(|| format!("the dashboard cannot listen on {}", opts.addr))?;
         listener.set_nonblocking(true)?;
         let addr = listener.local_addr()?;
         let hub = Arc::new(Mutex::new(Hub::new(opts.sweep.clone())));
@@ -229,21 +230,6 @@ impl Drop for Dashboard {
     fn drop(&mut self) {
         self.shutdown();
     }
-}
-
-/// Blocks until SIGINT or SIGTERM.
-pub fn wait_for_interrupt() -> Result<()> {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_io()
-        .build()?;
-    rt.block_on(async {
-        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
-        tokio::select! {
-            r = tokio::signal::ctrl_c() => r,
-            _ = term.recv() => Ok(()),
-        }
-    })
-    .context("waiting for SIGINT/SIGTERM")
 }
 
 fn router(state: AppState) -> Router {

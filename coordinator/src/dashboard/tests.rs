@@ -79,14 +79,16 @@ fn addresses_default_to_loopback() {
         "127.0.0.1:8080".parse().unwrap()
     );
     assert!(parse_addr("[::1]:9").unwrap().ip().is_loopback());
+    // The refusals name the address, and no option of a command line.
     let e = parse_addr("localhost:x").unwrap_err().to_string();
-    assert!(e.contains("--http \"localhost:x\""), "{e}");
+    assert!(e.starts_with("\"localhost:x\": not an address"), "{e}");
+    assert!(!e.contains("--"), "{e}");
     check_bind("127.0.0.1:0".parse().unwrap(), false).unwrap();
     let e = check_bind("0.0.0.0:8080".parse().unwrap(), false)
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("--http 0.0.0.0:8080") && e.contains("--http-public"),
+        e.starts_with("0.0.0.0:8080: not a loopback address") && !e.contains("--"),
         "{e}"
     );
     check_bind("0.0.0.0:8080".parse().unwrap(), true).unwrap();
