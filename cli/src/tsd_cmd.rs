@@ -96,7 +96,7 @@ fn load_case(path: &Path) -> Result<Case> {
 /// `--mach` of a command that solves a TSD flow (`steady`, `forced`, `static`): a
 /// compressible free stream up to the solver's limit.
 pub fn check_tsd_mach(mach: f64) -> Result<()> {
-    let max = flutter_engine::aero::tsd::MAX_MACH;
+    let max = flutter_proto::limits::MAX_MACH;
     if !(mach.is_finite() && mach > 0.0 && mach <= max) {
         bail!("--mach {mach}: must lie in (0, {max}] (TSD is a small-disturbance theory; M > {max} is outside it)");
     }

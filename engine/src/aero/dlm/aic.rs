@@ -13,6 +13,7 @@ use super::kernel::{horseshoe, incremental_numerator, line_weights, KernelApprox
 use super::mesh::{DlmBox, DlmMesh};
 use super::DlmError;
 use crate::aero::strip::C64;
+use flutter_proto::limits::MachRange;
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
@@ -43,14 +44,14 @@ pub struct AicGeometry {
 
 impl AicGeometry {
     /// Geometry for receiving at the boxes' control points of `mesh` at Mach `mach`
-    /// (0 <= M < 1); `symmetric`: add each box's mirror image in y = 0.
+    /// (in [`MachRange::DLM`]); `symmetric`: add each box's mirror image in y = 0.
     pub fn new(
         mesh: &DlmMesh,
         mach: f64,
         symmetric: bool,
         approx: KernelApprox,
     ) -> Result<Self, DlmError> {
-        if !(mach.is_finite() && (0.0..1.0).contains(&mach)) {
+        if !MachRange::DLM.contains(mach) {
             return Err(DlmError::Mach(mach));
         }
         let beta2 = 1.0 - mach * mach;

@@ -49,6 +49,7 @@ use crate::aero::strip::pk::{
 use crate::aero::strip::{StripError, C64};
 use crate::structure::ModalModel;
 use flutter_proto::case::Planform;
+use flutter_proto::limits::MachRange;
 use nalgebra::DMatrix;
 
 pub use aic::AicGeometry;
@@ -58,7 +59,11 @@ pub use mesh::{BoxRules, ChordwiseSpacing, DlmBox, DlmMesh};
 /// Errors of the doublet-lattice model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DlmError {
-    #[error("Mach number {0} is outside [0, 1): the doublet-lattice method is subsonic")]
+    #[error(
+        "Mach number {0} is outside {interval}: {why}",
+        interval = MachRange::DLM.interval(),
+        why = MachRange::DLM.why
+    )]
     Mach(f64),
     #[error("invalid {field} = {value}: {reason}")]
     Invalid {

@@ -46,6 +46,7 @@ pub mod timedomain;
 
 use crate::structure::ModalModel;
 use flutter_proto::case::Planform;
+use flutter_proto::limits::MachRange;
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 pub use theodorsen::{TheodorsenModel, C64};
@@ -53,7 +54,11 @@ pub use theodorsen::{TheodorsenModel, C64};
 /// Errors of the strip-theory models.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StripError {
-    #[error("Mach number {0} is outside [0, 1): Prandtl-Glauert strip theory is subsonic")]
+    #[error(
+        "Mach number {0} is outside {interval}: {why}",
+        interval = MachRange::STRIP.interval(),
+        why = MachRange::STRIP.why
+    )]
     Mach(f64),
     #[error("invalid {field}: {value}")]
     Invalid { field: &'static str, value: f64 },
@@ -182,7 +187,7 @@ impl StripModel {
         mach: f64,
         opts: &StripOptions,
     ) -> Result<Self, StripError> {
-        if !(mach.is_finite() && (0.0..1.0).contains(&mach)) {
+        if !MachRange::STRIP.contains(mach) {
             return Err(StripError::Mach(mach));
         }
         let n = model.mode_count();

@@ -32,7 +32,13 @@
 //!   in the cross terms); the cross derivatives (phi_xi eta, in no factor) are taken
 //!   at t^n, centred in time, which keeps them neutral (at the Newmark level their lag
 //!   anti-damped short waves on swept meshes).
-//! * Sonic and low supersonic free stream (0.99 < M <= [`MAX_MACH`] = 1.2): with
+//! * Mach range: [`MachRange::TSD`], 0 < M <= [`flutter_proto::limits::MAX_MACH`] =
+//!   1.2. Above it the small-disturbance theory stops being adequate: the bow wave of
+//!   a section of a few per cent thickness is a strong oblique shock whose entropy and
+//!   vorticity the potential equation ignores, and the TSD scaling (1 - M^2 of order
+//!   tau^(2/3)) no longer holds. At M 1.2 it still reproduces Ackeret's lift and
+//!   thickness pressures (see the tests).
+//! * Sonic and low supersonic free stream (0.99 < M <= 1.2): with
 //!   E = 1 - M^2 <= 0 the sonic velocity u* = -E/(2F) is <= 0, so the free stream
 //!   itself is supersonic and the same Engquist-Osher split switches every face on
 //!   its local type (fully upwind where supersonic, the shock-point and sonic-point
@@ -134,19 +140,13 @@ pub use solver::{Solver, StepInfo, SurfaceMotion, WingPoint};
 pub use steady::{SteadyProgress, SteadyReport};
 
 use flutter_proto::case::{Planform, Section};
-
-/// Highest free-stream Mach number the solver accepts. Above it the small-disturbance
-/// theory stops being adequate: the bow wave of a section of a few per cent thickness
-/// is a strong oblique shock whose entropy and vorticity the potential equation
-/// ignores, and the TSD scaling (1 - M^2 of order tau^(2/3)) no longer holds. At
-/// M 1.2 it still reproduces Ackeret's lift and thickness pressures (see the tests).
-/// (The same number as `wire::limits::MAX_MACH`, the bound of case files and the bus.)
-pub const MAX_MACH: f64 = flutter_proto::wire::limits::MAX_MACH;
+use flutter_proto::limits::{MachRange, MAX_ALPHA_DEG};
 
 /// Configuration of a TSD solver.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TsdConfig {
-    /// Free-stream Mach number, 0 < M <= [`MAX_MACH`] (subsonic, sonic or low supersonic).
+    /// Free-stream Mach number, in [`MachRange::TSD`] (subsonic, sonic or low
+    /// supersonic).
     pub mach: f64,
     /// Ratio of specific heats.
     pub gamma: f64,
@@ -213,28 +213,15 @@ impl TsdConfig {
         }
     }
 
-    /// Checks the configuration before anything is built: the Mach number, the gas,
-    /// the time step, the incidence and twist, the subiterations and the planform. The
+    /// Checks the configuration before anything is built: the Mach number in
+    /// [`MachRange::TSD`], the gas, the time step, the incidence and twist (at most
+    /// [`MAX_ALPHA_DEG`], the case's limit), the subiterations and the planform. The
     /// one check of a TSD configuration ([`Solver::new`] starts with it).
     pub fn check(&self) -> Result<(), TsdError> {
         let m = self.mach;
-        if !m.is_finite() || m <= 0.0 {
-            return Err(cfg_err(
-                "mach",
-                m,
-                "must be a finite Mach number above zero",
-            ));
-        }
-        if m > MAX_MACH {
-            return Err(cfg_err(
-                "mach",
-                m,
-                &format!(
-                    "TSD is a small-disturbance theory; M > {} is outside it (0 < M <= {})",
-                    MAX_MACH, MAX_MACH
-                ),
-            ));
-        }
+        MachRange::TSD
+            .check(m)
+            .map_err(|reason| cfg_err("mach", m, &reason))?;
         if !(self.gamma.is_finite() && self.gamma > 1.0 && self.gamma <= 3.0) {
             return Err(cfg_err(
                 "gamma",
@@ -249,18 +236,18 @@ impl TsdConfig {
                 "nondimensional time step must lie in (0, 5]",
             ));
         }
-        if !self.alpha_deg.is_finite() || self.alpha_deg.abs() > 20.0 {
+        if !self.alpha_deg.is_finite() || self.alpha_deg.abs() > MAX_ALPHA_DEG {
             return Err(cfg_err(
                 "alpha_deg",
                 self.alpha_deg,
-                "must be finite, |alpha| <= 20 deg",
+                &format!("must be finite, |alpha| <= {MAX_ALPHA_DEG} deg"),
             ));
         }
-        if !self.twist_tip_deg.is_finite() || self.twist_tip_deg.abs() > 20.0 {
+        if !self.twist_tip_deg.is_finite() || self.twist_tip_deg.abs() > MAX_ALPHA_DEG {
             return Err(cfg_err(
                 "twist_tip_deg",
                 self.twist_tip_deg,
-                "must be finite, |twist| <= 20 deg",
+                &format!("must be finite, |twist| <= {MAX_ALPHA_DEG} deg"),
             ));
         }
         if self.subiterations == 0 || self.subiterations > 50 {

@@ -5,6 +5,7 @@
 
 use super::*;
 use flutter_proto::case::{Planform, Section};
+use flutter_proto::limits::MAX_MACH;
 use nalgebra::Complex;
 
 fn rect(semispan: f64) -> Planform {
