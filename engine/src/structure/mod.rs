@@ -121,6 +121,41 @@ impl ModalModel {
     }
 }
 
+/// The diagonal modal matrices of a [`ModalModel`] as the frequency-domain flutter
+/// methods read them (strip p-k and k-method, the doublet lattice): M, K = omega^2 M
+/// and G = g omega M (Eq. 27) per mode, with the natural frequencies. Both linear
+/// aerodynamic models hold one ([`crate::aero::strip::pk::PkAero::matrices`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalMatrices {
+    /// Generalised mass of each mode.
+    pub mass: Vec<f64>,
+    /// Generalised stiffness omega^2 M of each mode.
+    pub stiffness: Vec<f64>,
+    /// Generalised viscous damping g omega M of each mode (Eq. 27).
+    pub damping: Vec<f64>,
+    /// Natural circular frequencies, rad/s.
+    pub omega_rad_s: Vec<f64>,
+}
+
+impl ModalMatrices {
+    /// The matrices of `model`: K and G by [`ModalModel::stiffness`] and
+    /// [`ModalModel::damping`], the one statement of each.
+    pub fn new(model: &ModalModel) -> ModalMatrices {
+        let n = model.mode_count();
+        ModalMatrices {
+            mass: model.generalized_mass.clone(),
+            stiffness: (0..n).map(|i| model.stiffness(i)).collect(),
+            damping: (0..n).map(|i| model.damping(i)).collect(),
+            omega_rad_s: model.omega_rad_s.clone(),
+        }
+    }
+
+    /// Number of modes.
+    pub fn mode_count(&self) -> usize {
+        self.mass.len()
+    }
+}
+
 /// The modal model of a case: beam finite elements for `kind = "beam"`, the surface
 /// spline of the table for `kind = "modes"`. Structural damping g is the case's, the
 /// same for every mode; G_i = g omega_i M_i (Eq. 27).

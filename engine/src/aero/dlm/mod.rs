@@ -47,7 +47,7 @@ use crate::aero::strip::pk::{
     pk_flutter_model, PkAero, PkFlutterOutcome, PkFlutterResult, PkOptions,
 };
 use crate::aero::strip::{StripError, C64};
-use crate::structure::ModalModel;
+use crate::structure::{ModalMatrices, ModalModel};
 use flutter_proto::case::Planform;
 use flutter_proto::limits::MachRange;
 use nalgebra::DMatrix;
@@ -277,10 +277,8 @@ pub struct DlmGaf {
     pub box_counts: (usize, usize),
     /// Largest box chord / shortest wavelength of the table (the rule asks <= 0.08).
     pub box_chord_per_wavelength: f64,
-    mass: Vec<f64>,
-    stiffness: Vec<f64>,
-    damping: Vec<f64>,
-    omega: Vec<f64>,
+    /// The modal structure: M, K, G and the natural frequencies of each mode.
+    matrices: ModalMatrices,
 }
 
 impl DlmGaf {
@@ -351,8 +349,6 @@ impl DlmGaf {
             KInterpolation::Linear => Vec::new(),
             KInterpolation::CubicSpline => natural_spline_second_derivatives(&ks, &q),
         };
-        let omega = model.omega_rad_s.clone();
-        let mass = model.generalized_mass.clone();
         Ok(Self {
             mach,
             b_ref_m: b_ref,
@@ -364,12 +360,7 @@ impl DlmGaf {
             q,
             interpolation: opts.interpolation,
             q2,
-            stiffness: (0..n).map(|i| omega[i] * omega[i] * mass[i]).collect(),
-            damping: (0..n)
-                .map(|i| model.damping_g[i] * omega[i] * mass[i])
-                .collect(),
-            mass,
-            omega,
+            matrices: ModalMatrices::new(model),
         })
     }
 }
@@ -411,20 +402,11 @@ impl PkAero for DlmGaf {
     fn b_ref_m(&self) -> f64 {
         self.b_ref_m
     }
-    fn mass(&self) -> &[f64] {
-        &self.mass
-    }
-    fn stiffness(&self) -> &[f64] {
-        &self.stiffness
-    }
-    fn damping(&self) -> &[f64] {
-        &self.damping
-    }
-    fn omega_rad_s(&self) -> &[f64] {
-        &self.omega
+    fn matrices(&self) -> &ModalMatrices {
+        &self.matrices
     }
     fn qbar_into(&self, k: f64, out: &mut DMatrix<C64>) {
-        let n = self.mass.len();
+        let n = self.matrices.mode_count();
         if out.nrows() != n || out.ncols() != n {
             *out = DMatrix::zeros(n, n);
         }

@@ -120,13 +120,14 @@ impl KSolver<'_> {
         let a = self.eig.matrix_mut();
         for j in 0..n {
             for i in 0..n {
-                let m = if i == j { sm.mass[i] } else { 0.0 };
-                let g = if sm.omega_rad_s[i] > 0.0 {
-                    sm.damping[i] / (sm.omega_rad_s[i] * sm.mass[i])
+                let mm = &sm.matrices;
+                let m = if i == j { mm.mass[i] } else { 0.0 };
+                let g = if mm.omega_rad_s[i] > 0.0 {
+                    mm.damping[i] / (mm.omega_rad_s[i] * mm.mass[i])
                 } else {
                     0.0
                 };
-                let ks = C64::new(sm.stiffness[i], sm.stiffness[i] * g);
+                let ks = C64::new(mm.stiffness[i], mm.stiffness[i] * g);
                 a[i + n * j] = (fac * self.qbar[(i, j)] + m) / ks;
             }
         }

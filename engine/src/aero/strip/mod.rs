@@ -44,7 +44,7 @@ pub mod pk;
 pub mod theodorsen;
 pub mod timedomain;
 
-use crate::structure::ModalModel;
+use crate::structure::{ModalMatrices, ModalModel};
 use flutter_proto::case::Planform;
 use flutter_proto::limits::MachRange;
 use nalgebra::DMatrix;
@@ -159,14 +159,8 @@ pub struct StripModel {
     pub h: Vec<f64>,
     /// Pitch (rad, nose up) of each mode at each strip's axis: `alpha[mode * strips + s]`.
     pub alpha: Vec<f64>,
-    /// Generalised mass of each mode.
-    pub mass: Vec<f64>,
-    /// Generalised stiffness omega^2 M of each mode.
-    pub stiffness: Vec<f64>,
-    /// Generalised viscous damping g omega M of each mode (Eq. 27).
-    pub damping: Vec<f64>,
-    /// Natural circular frequencies, rad/s.
-    pub omega_rad_s: Vec<f64>,
+    /// The modal structure: M, K, G and the natural frequencies of each mode.
+    pub matrices: ModalMatrices,
     /// Streamwise position of the root-chord quarter point (moment reference), m.
     pub moment_ref_x_m: f64,
 }
@@ -309,12 +303,6 @@ impl StripModel {
                 alpha[i * ns + s] = -p.dw_dx;
             }
         }
-        let mass = model.generalized_mass.clone();
-        let omega = model.omega_rad_s.clone();
-        let stiffness = (0..n).map(|i| omega[i] * omega[i] * mass[i]).collect();
-        let damping = (0..n)
-            .map(|i| model.damping_g[i] * omega[i] * mass[i])
-            .collect();
         Ok(Self {
             mach,
             b_ref_m,
@@ -322,17 +310,14 @@ impl StripModel {
             strips,
             h,
             alpha,
-            mass,
-            stiffness,
-            damping,
-            omega_rad_s: omega,
+            matrices: ModalMatrices::new(model),
             moment_ref_x_m: 0.25 * planform.root_chord_m,
         })
     }
 
     /// Number of modes.
     pub fn mode_count(&self) -> usize {
-        self.mass.len()
+        self.matrices.mode_count()
     }
 
     /// Number of strips.

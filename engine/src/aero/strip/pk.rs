@@ -12,7 +12,7 @@
 
 use super::eig::EigWorkspace;
 use super::{check_positive, StripError, StripModel, StripOptions, C64};
-use crate::structure::ModalModel;
+use crate::structure::{ModalMatrices, ModalModel};
 use flutter_proto::case::Planform;
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
@@ -145,20 +145,15 @@ pub trait PkAero {
     fn mach(&self) -> f64;
     /// Reference semichord of k = omega b_ref / U, m.
     fn b_ref_m(&self) -> f64;
-    /// Generalised mass of each mode.
-    fn mass(&self) -> &[f64];
-    /// Generalised stiffness omega^2 M of each mode.
-    fn stiffness(&self) -> &[f64];
-    /// Generalised viscous damping g omega M of each mode (Eq. 27).
-    fn damping(&self) -> &[f64];
-    /// Natural circular frequencies, rad/s.
-    fn omega_rad_s(&self) -> &[f64];
+    /// The modal structure: M, K = omega^2 M, G = g omega M and the natural
+    /// frequencies of each mode.
+    fn matrices(&self) -> &ModalMatrices;
     /// `Qbar(k)` (n x n, `F = q_dyn Qbar q` for `q = q_hat e^(i omega t)`) into `out`,
     /// without allocating.
     fn qbar_into(&self, k: f64, out: &mut DMatrix<C64>);
     /// Number of modes.
     fn mode_count(&self) -> usize {
-        self.mass().len()
+        self.matrices().mode_count()
     }
 }
 
@@ -169,17 +164,8 @@ impl PkAero for StripModel {
     fn b_ref_m(&self) -> f64 {
         self.b_ref_m
     }
-    fn mass(&self) -> &[f64] {
-        &self.mass
-    }
-    fn stiffness(&self) -> &[f64] {
-        &self.stiffness
-    }
-    fn damping(&self) -> &[f64] {
-        &self.damping
-    }
-    fn omega_rad_s(&self) -> &[f64] {
-        &self.omega_rad_s
+    fn matrices(&self) -> &ModalMatrices {
+        &self.matrices
     }
     fn qbar_into(&self, k: f64, out: &mut DMatrix<C64>) {
         StripModel::qbar_into(self, k, out)
@@ -221,7 +207,8 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
     /// Natural roots i omega_j (the start of a sweep at Q = 0).
     pub fn natural_roots(&self) -> Vec<C64> {
         self.strip
-            .omega_rad_s()
+            .matrices()
+            .omega_rad_s
             .iter()
             .map(|&w| C64::new(0.0, w))
             .collect()
@@ -233,7 +220,8 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
         let n = sm.mode_count();
         sm.qbar_into(k, &mut self.qbar);
         let damp_fac = q_pa * sm.b_ref_m() / (self.velocity * k);
-        let (mass, stiffness, damping) = (sm.mass(), sm.stiffness(), sm.damping());
+        let mm = sm.matrices();
+        let (mass, stiffness, damping) = (&mm.mass, &mm.stiffness, &mm.damping);
         let nn = 2 * n;
         let a = self.eig.matrix_mut();
         a.fill(C64::new(0.0, 0.0));

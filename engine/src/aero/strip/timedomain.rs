@@ -167,9 +167,9 @@ impl StripTimeModel {
         let mut meff = -fa.clone();
         let mut rhs = fx.clone();
         for i in 0..n {
-            meff[(i, i)] += sm.mass[i];
-            rhs[(i, i)] -= sm.stiffness[i];
-            rhs[(i, n + i)] -= sm.damping[i];
+            meff[(i, i)] += sm.matrices.mass[i];
+            rhs[(i, i)] -= sm.matrices.stiffness[i];
+            rhs[(i, n + i)] -= sm.matrices.damping[i];
         }
         let lu = meff.lu();
         let acc = lu.solve(&rhs).ok_or(StripError::Invalid {
