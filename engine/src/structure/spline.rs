@@ -344,7 +344,6 @@ mod tests {
         let dir: PathBuf = [
             env!("CARGO_MANIFEST_DIR"),
             "..",
-            "..",
             "cases",
             "data",
             "agard-445.6",
