@@ -282,9 +282,10 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
 }
 
 /// The generator of the codec's part of the [`wire::messages!`] table: the encoding and
-/// decoding of each kind's body.
+/// decoding of each kind's body, and the typed decoders (`decode_claim`, ...), each a
+/// [`decode`] that refuses a frame of another kind ([`DecodeError::WrongKind`]).
 macro_rules! body_codec {
-    ($($byte:literal => $name:ident($ty:ty),)+) => {
+    ($($byte:literal => $name:ident($ty:ty) $(-> $decoder:ident)?,)+) => {
         /// The bincode body of a message (the payload alone, as serde writes it).
         fn encode_body<C: bincode::config::Config>(
             m: &Message,
@@ -301,74 +302,26 @@ macro_rules! body_codec {
                 $(Kind::$name => Message::$name(body::<$ty>(kind, b)?),)+
             })
         }
+
+        $($(
+            #[doc = concat!(
+                "Decodes a frame that must be a [`Message::", stringify!($name),
+                "`] ([`decode`]: header, checksum, body and validation)."
+            )]
+            pub fn $decoder(bytes: &[u8]) -> Result<$ty, DecodeError> {
+                match decode(bytes)? {
+                    Message::$name(x) => Ok(x),
+                    other => Err(DecodeError::WrongKind {
+                        expected: stringify!($name),
+                        found: other.kind_name(),
+                    }),
+                }
+            }
+        )?)+
     };
 }
 
 wire::messages!(body_codec);
-
-macro_rules! typed_decoder {
-    ($(#[$doc:meta])* $name:ident, $variant:ident, $ty:ty) => {
-        $(#[$doc])*
-        pub fn $name(bytes: &[u8]) -> Result<$ty, DecodeError> {
-            match decode(bytes)? {
-                Message::$variant(x) => Ok(x),
-                other => Err(DecodeError::WrongKind {
-                    expected: stringify!($variant),
-                    found: other.kind_name(),
-                }),
-            }
-        }
-    };
-}
-
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyRequest`].
-    decode_steady_request, SteadyRequest, wire::SteadyRequest);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyReply`].
-    decode_steady_reply, SteadyReply, wire::SteadyReply);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyUpload`].
-    decode_steady_upload, SteadyUpload, Box<wire::SteadyUpload>);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyAck`].
-    decode_steady_ack, SteadyAck, wire::SteadyAck);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::CoordinatorInfo`].
-    decode_coordinator_info, CoordinatorInfo, wire::CoordinatorInfo);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::Claim`].
-    decode_claim, Claim, wire::Claim);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::ClaimReply`].
-    decode_claim_reply, ClaimReply, wire::ClaimReply);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::CaseData`] (hash checked).
-    decode_case_data, CaseData, Box<wire::CaseData>);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::RunResult`].
-    decode_run_result, RunResult, wire::RunResult);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::ResultAck`].
-    decode_result_ack, ResultAck, wire::ResultAck);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::Cancel`].
-    decode_cancel, Cancel, wire::Cancel);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::WorkerStatus`].
-    decode_worker_status, WorkerStatus, wire::WorkerStatus);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::MonitorView`].
-    decode_monitor_view, MonitorView, wire::MonitorView);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SweepStatus`].
-    decode_sweep_status, SweepStatus, wire::SweepStatus);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SampleBatch`].
-    decode_sample_batch, SampleBatch, wire::SampleBatch);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SurfaceFrame`].
-    decode_surface_frame, SurfaceFrame, Box<wire::SurfaceFrame>);
 
 #[cfg(test)]
 pub(crate) mod tests {

@@ -1041,35 +1041,36 @@ impl WireError {
     }
 }
 
-/// The table of the bus messages: kind byte, variant and payload type. Everything that lists
+/// The table of the bus messages: kind byte, variant, payload type and, for a message
+/// a receiver expects on its own, the name of its typed decoder. Everything that lists
 /// the kinds is generated from it, by handing the table to a generator macro
 /// (`messages!(generator)`): here [`Message`], [`Kind`] (the header's kind byte),
 /// validation and names (`message_types!`); in [`crate::codec`] the encoding and
-/// decoding of bodies (`codec::body_codec!`). The codec's part
+/// decoding of bodies and the typed decoders (`codec::body_codec!`). The codec's part
 /// is generated there, not here, so that this module does not depend on the codec
 /// that depends on it. Payload types are written with `$crate::wire::` paths: the
 /// generators expand in their own modules.
 macro_rules! messages {
     ($generate:ident) => {
         $generate! {
-            1 => Claim($crate::wire::Claim),
-            2 => ClaimReply($crate::wire::ClaimReply),
-            3 => CaseData(Box<$crate::wire::CaseData>),
-            4 => SampleBatch($crate::wire::SampleBatch),
+            1 => Claim($crate::wire::Claim) -> decode_claim,
+            2 => ClaimReply($crate::wire::ClaimReply) -> decode_claim_reply,
+            3 => CaseData(Box<$crate::wire::CaseData>) -> decode_case_data,
+            4 => SampleBatch($crate::wire::SampleBatch) -> decode_sample_batch,
             5 => Progress($crate::wire::Progress),
-            6 => RunResult($crate::wire::RunResult),
-            7 => ResultAck($crate::wire::ResultAck),
-            8 => Cancel($crate::wire::Cancel),
-            9 => WorkerStatus($crate::wire::WorkerStatus),
-            10 => SweepStatus($crate::wire::SweepStatus),
-            11 => MonitorView($crate::wire::MonitorView),
+            6 => RunResult($crate::wire::RunResult) -> decode_run_result,
+            7 => ResultAck($crate::wire::ResultAck) -> decode_result_ack,
+            8 => Cancel($crate::wire::Cancel) -> decode_cancel,
+            9 => WorkerStatus($crate::wire::WorkerStatus) -> decode_worker_status,
+            10 => SweepStatus($crate::wire::SweepStatus) -> decode_sweep_status,
+            11 => MonitorView($crate::wire::MonitorView) -> decode_monitor_view,
             12 => Error($crate::wire::WireError),
-            13 => SurfaceFrame(Box<$crate::wire::SurfaceFrame>),
-            14 => SteadyRequest($crate::wire::SteadyRequest),
-            15 => SteadyReply($crate::wire::SteadyReply),
-            16 => SteadyUpload(Box<$crate::wire::SteadyUpload>),
-            17 => SteadyAck($crate::wire::SteadyAck),
-            18 => CoordinatorInfo($crate::wire::CoordinatorInfo),
+            13 => SurfaceFrame(Box<$crate::wire::SurfaceFrame>) -> decode_surface_frame,
+            14 => SteadyRequest($crate::wire::SteadyRequest) -> decode_steady_request,
+            15 => SteadyReply($crate::wire::SteadyReply) -> decode_steady_reply,
+            16 => SteadyUpload(Box<$crate::wire::SteadyUpload>) -> decode_steady_upload,
+            17 => SteadyAck($crate::wire::SteadyAck) -> decode_steady_ack,
+            18 => CoordinatorInfo($crate::wire::CoordinatorInfo) -> decode_coordinator_info,
         }
     };
 }
@@ -1078,7 +1079,7 @@ pub(crate) use messages;
 /// The generator of this module's part of the [`messages!`] table: [`Message`],
 /// [`Kind`], validation and names.
 macro_rules! message_types {
-    ($($byte:literal => $name:ident($ty:ty),)+) => {
+    ($($byte:literal => $name:ident($ty:ty) $(-> $decoder:ident)?,)+) => {
         /// Every bus message. The codec writes the variant as the header's kind byte.
         #[derive(Debug, Clone, PartialEq)]
         pub enum Message {
