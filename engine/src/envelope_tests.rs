@@ -410,7 +410,7 @@ fn agard_445_6_supersonic_marches_and_coupled_run_stay_bounded() {
 }
 
 /// Strip theory is subsonic: a supersonic strip run is refused by name, a TSD run
-/// above the TSD limit too (the planning and the run's own check agree).
+/// above the TSD limit too (the planning and the bus's check of a spec agree).
 #[test]
 fn supersonic_runs_are_refused_by_the_subsonic_method_and_above_the_tsd_limit() {
     let c = case_file("agard-445.6.toml");
@@ -424,7 +424,7 @@ fn supersonic_runs_are_refused_by_the_subsonic_method_and_above_the_tsd_limit() 
     assert!(e.to_string().contains("small-disturbance"), "{e}");
     let mut spec = run_spec(&c, &model, 1.1, 4000.0, AeroModel::Tsd).unwrap();
     spec.aero = AeroModel::Strip;
-    let e = crate::aeroelastic::check_spec(&model, &spec).unwrap_err();
+    let e = flutter_proto::wire::validate_spec("spec", &spec).unwrap_err();
     assert!(
         e.to_string().contains("mach") && e.to_string().contains("subsonic"),
         "{e}"

@@ -65,26 +65,12 @@ pub fn flight_condition(case: &Case, mach: f64, q_pa: f64) -> Result<FlightCondi
     })
 }
 
-/// The Mach numbers each aerodynamic model is valid for (the one place this is
-/// decided): strip theory with Prandtl-Glauert is subsonic, [0, 1); the TSD solver
-/// reaches the low supersonic free stream, [0, [`crate::aero::tsd::MAX_MACH`]].
-/// The reason of a refusal names the method and the range.
+/// Whether the aerodynamic model `aero` takes Mach `mach`: its
+/// [`AeroModel::mach_range`] (strip theory [0, 1), TSD (0, 1.2]; each range stated
+/// once, in [`flutter_proto::limits::MachRange`]). The reason of a refusal names the
+/// range and the method.
 pub fn check_mach(aero: AeroModel, mach: f64) -> Result<(), String> {
-    match aero {
-        AeroModel::Strip if !(mach.is_finite() && (0.0..1.0).contains(&mach)) => Err(
-            "must lie in [0, 1): strip theory (Theodorsen with Prandtl-Glauert) is a subsonic method"
-                .into(),
-        ),
-        AeroModel::Tsd
-            if !(mach.is_finite() && (0.0..=crate::aero::tsd::MAX_MACH).contains(&mach)) =>
-        {
-            Err(format!(
-                "must lie in [0, {max}]: TSD is a small-disturbance theory; M > {max} is outside it",
-                max = crate::aero::tsd::MAX_MACH
-            ))
-        }
-        _ => Ok(()),
-    }
+    aero.mach_range().check(mach)
 }
 
 /// The run at Mach `mach` and dynamic pressure `q_pa` for this case: velocity from the

@@ -1014,6 +1014,67 @@ pub(crate) mod tests {
         );
     }
 
+    /// A job's spec is checked against its own method's Mach range, and its early-stop
+    /// rule: checks at a positive multiple of the sample stride, a finite positive
+    /// damping tolerance (the rules the engine's run checked before; moved here, the
+    /// one check of a spec).
+    #[test]
+    fn specs_outside_their_method_or_with_bad_early_stop_rules_are_refused() {
+        use crate::job::EarlyStop;
+        let refused = |f: fn(&mut Job)| match decode(&encode(&job_with(f)).unwrap()) {
+            Err(DecodeError::Invalid { error, .. }) => error,
+            other => panic!("accepted or wrong error: {other:?}"),
+        };
+        let e = refused(|j| j.spec.mach = 1.0);
+        assert_eq!(e.field, "job.spec.mach");
+        assert!(e.reason.contains("subsonic"), "{e}");
+        let e = refused(|j| {
+            j.spec.aero = AeroModel::Tsd;
+            j.spec.mach = 0.0;
+        });
+        assert_eq!(e.field, "job.spec.mach");
+        assert!(e.reason.starts_with("must lie in (0, 1.2]"), "{e}");
+        let mut j = job();
+        j.spec.aero = AeroModel::Tsd;
+        j.spec.mach = 1.1;
+        j.validate().unwrap();
+        // sample_stride is 2.
+        let e = refused(|j| {
+            j.spec.early_stop = Some(EarlyStop {
+                check_every_steps: 3,
+                min_steps: 0,
+                zeta_tolerance: 1e-4,
+            })
+        });
+        assert_eq!(e.field, "job.spec.early_stop.check_every_steps");
+        assert!(e.to_string().contains('3'), "{e}");
+        let e = refused(|j| {
+            j.spec.early_stop = Some(EarlyStop {
+                check_every_steps: 0,
+                min_steps: 0,
+                zeta_tolerance: 1e-4,
+            })
+        });
+        assert_eq!(e.field, "job.spec.early_stop.check_every_steps");
+        for z in [f64::NAN, 0.0, -1e-4, f64::INFINITY] {
+            let mut j = job();
+            j.spec.early_stop = Some(EarlyStop {
+                check_every_steps: 4,
+                min_steps: 0,
+                zeta_tolerance: z,
+            });
+            let e = j.validate().unwrap_err();
+            assert_eq!(e.field, "job.spec.early_stop.zeta_tolerance", "{z}");
+        }
+        let mut j = job();
+        j.spec.early_stop = Some(EarlyStop {
+            check_every_steps: 4,
+            min_steps: 8,
+            zeta_tolerance: 1e-4,
+        });
+        j.validate().unwrap();
+    }
+
     fn case_data(c: Case) -> Message {
         Message::CaseData(Box::new(CaseData {
             hash: case_hash(&c),

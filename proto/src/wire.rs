@@ -53,11 +53,23 @@ fn attempt(field: &str, a: u32) -> VResult {
     }
 }
 
-/// Checks a run specification: Mach number, dynamic pressure, velocity, initial
-/// condition, step count, time step and stride all finite and within limits.
+/// The one check of a run specification's own values, run by the codec on every
+/// decoded [`Job`] (the trust boundary) and by the coordinator before it sends one:
+/// the Mach number within its method's range ([`crate::AeroModel::mach_range`]), the
+/// dynamic pressure in (0, [`limits::MAX_Q_PA`]] (the matched point p = 2 Q / (gamma
+/// M^2) and the flutter search never ask for Q = 0), velocity, initial condition (1
+/// to [`limits::MAX_MODES`] modes), step count, time step and stride finite and within
+/// limits, and the early-stop rule (checks at a positive multiple of the sample
+/// stride, a finite positive damping tolerance). What needs the structural model (one
+/// initial value per mode of the case) is the engine's
+/// `aeroelastic::check_spec_against_model`. A spec planned from a checked case
+/// (`flutter_engine::plan::run_spec`) always passes.
 pub fn validate_spec(prefix: &str, s: &RunSpec) -> VResult {
     let f = |name: &str| format!("{prefix}.{name}");
-    Mach::check(&f("mach"), s.mach)?;
+    s.aero
+        .mach_range()
+        .check(s.mach)
+        .map_err(|reason| bad(f("mach"), s.mach, reason))?;
     positive(&f("q_pa"), s.q_pa)?;
     range(&f("q_pa"), s.q_pa, 0.0, limits::MAX_Q_PA)?;
     positive(&f("velocity_m_s"), s.velocity_m_s)?;
@@ -105,6 +117,22 @@ pub fn validate_spec(prefix: &str, s: &RunSpec) -> VResult {
             s.sample_stride,
             format!("must be 1 to {}", limits::MAX_STRIDE),
         ));
+    }
+    if let Some(e) = &s.early_stop {
+        if e.check_every_steps == 0 || e.check_every_steps % s.sample_stride as u64 != 0 {
+            return Err(bad(
+                f("early_stop.check_every_steps"),
+                e.check_every_steps,
+                "must be a positive multiple of sample_stride",
+            ));
+        }
+        if !(e.zeta_tolerance.is_finite() && e.zeta_tolerance > 0.0) {
+            return Err(bad(
+                f("early_stop.zeta_tolerance"),
+                e.zeta_tolerance,
+                "must be finite and positive",
+            ));
+        }
     }
     Ok(())
 }

@@ -140,82 +140,25 @@ impl RunError {
 /// would leave small-disturbance theory far earlier).
 pub const DIVERGENCE_FACTOR: f64 = 1.0e6;
 
-/// Checks a specification against the model before any memory is taken.
-pub fn check_spec(model: &ModalModel, spec: &RunSpec) -> Result<(), RunError> {
+/// Checks what of a specification needs the structural model, before any memory is
+/// taken: one initial displacement and one initial velocity per mode of `model`. The
+/// spec's own values (its Mach number against its method's range, Q, velocity, the
+/// initial condition's values, steps, time step, stride and early-stop rule) are
+/// checked once, at the trust boundary: [`flutter_proto::wire::validate_spec`], run on
+/// every decoded job; a spec planned from a checked case ([`crate::plan::run_spec`])
+/// passes it (`tests::every_planned_spec_passes_both_checks`).
+pub fn check_spec_against_model(model: &ModalModel, spec: &RunSpec) -> Result<(), RunError> {
     let n = model.mode_count();
-    let bad = |field: &'static str, value: String, reason: &str| RunError::BadSpec {
-        field,
-        value,
-        reason: reason.to_string(),
-    };
-    if let Err(reason) = crate::plan::check_mach(spec.aero, spec.mach) {
-        return Err(bad("mach", spec.mach.to_string(), &reason));
-    }
-    if !(spec.q_pa.is_finite() && spec.q_pa >= 0.0) {
-        return Err(bad(
-            "q_pa",
-            spec.q_pa.to_string(),
-            "must be finite and not negative",
-        ));
-    }
-    if !(spec.velocity_m_s.is_finite() && spec.velocity_m_s > 0.0) {
-        return Err(bad(
-            "velocity_m_s",
-            spec.velocity_m_s.to_string(),
-            "must be positive",
-        ));
-    }
-    if !(spec.dt_s.is_finite() && spec.dt_s > 0.0) {
-        return Err(bad("dt_s", spec.dt_s.to_string(), "must be positive"));
-    }
-    if spec.steps == 0 || spec.steps > flutter_proto::limits::MAX_STEPS {
-        return Err(bad(
-            "steps",
-            spec.steps.to_string(),
-            "must be from 1 to the step limit",
-        ));
-    }
-    if spec.sample_stride == 0 {
-        return Err(bad("sample_stride", "0".into(), "must be at least 1"));
-    }
-    if let Some(e) = &spec.early_stop {
-        if e.check_every_steps == 0 || e.check_every_steps % spec.sample_stride as u64 != 0 {
-            return Err(bad(
-                "early_stop.check_every_steps",
-                e.check_every_steps.to_string(),
-                "must be a positive multiple of sample_stride",
-            ));
-        }
-        if !(e.zeta_tolerance.is_finite() && e.zeta_tolerance > 0.0) {
-            return Err(bad(
-                "early_stop.zeta_tolerance",
-                e.zeta_tolerance.to_string(),
-                "must be finite and positive",
-            ));
-        }
-    }
     if spec.initial_q.len() != n || spec.initial_qdot.len() != n {
-        return Err(bad(
-            "initial_q",
-            format!(
+        return Err(RunError::BadSpec {
+            field: "initial_q",
+            value: format!(
                 "{} and {} values",
                 spec.initial_q.len(),
                 spec.initial_qdot.len()
             ),
-            &format!("initial_q and initial_qdot need one value per mode ({n})"),
-        ));
-    }
-    if spec
-        .initial_q
-        .iter()
-        .chain(&spec.initial_qdot)
-        .any(|x| !x.is_finite())
-    {
-        return Err(bad(
-            "initial_q",
-            format!("{:?}", spec.initial_q),
-            "must be finite",
-        ));
+            reason: format!("initial_q and initial_qdot need one value per mode ({n})"),
+        });
     }
     Ok(())
 }
@@ -266,7 +209,7 @@ pub fn run_point_with(
     ctx: &RunContext,
     sink: &mut dyn Sink,
 ) -> Result<RunEnd, RunError> {
-    check_spec(model, spec)?;
+    check_spec_against_model(model, spec)?;
     match spec.aero {
         AeroModel::Strip => strip::run(case, model, spec, sink),
         AeroModel::Tsd => tsd::run(case, model, spec, ctx, sink),
@@ -657,28 +600,62 @@ mod tests {
         );
     }
 
+    /// Every shipped case (cases/*.toml), planned at each Mach number of its sweep
+    /// with each method that takes it and at the ends and middle of its Q range, gives
+    /// a spec that passes the bus's check of a spec ([`flutter_proto::wire::validate_spec`],
+    /// the only check of a spec's own values) and this module's check against the
+    /// model: a run planned here needs no other check.
     #[test]
-    fn bad_early_stop_settings_are_refused() {
+    fn every_planned_spec_passes_both_checks() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 6, "{files:?}");
+        let mut planned = 0;
+        for file in &files {
+            let case = Case::from_file(file).unwrap();
+            let model = crate::structure::modal_model(&case).unwrap();
+            let (lo, hi) = (case.sweep.q_min_pa, case.sweep.q_max_pa);
+            for mach in case.sweep.mach_numbers() {
+                for aero in [AeroModel::Strip, AeroModel::Tsd] {
+                    if !aero.mach_range().contains(mach) {
+                        assert!(crate::plan::run_spec(&case, &model, mach, lo, aero).is_err());
+                        continue;
+                    }
+                    for q in [lo, (lo * hi).sqrt(), hi] {
+                        let spec = crate::plan::run_spec(&case, &model, mach, q, aero)
+                            .unwrap_or_else(|e| {
+                                panic!("{}: M {mach}, {aero:?}, Q {q}: {e}", file.display())
+                            });
+                        flutter_proto::wire::validate_spec("spec", &spec).unwrap_or_else(|e| {
+                            panic!("{}: M {mach}, {aero:?}, Q {q}: {e}", file.display())
+                        });
+                        check_spec_against_model(&model, &spec).unwrap();
+                        planned += 1;
+                    }
+                }
+            }
+        }
+        eprintln!("{planned} planned specs from {} cases pass", files.len());
+    }
+
+    /// A spec with the wrong number of initial values for the model is refused by name.
+    #[test]
+    fn a_spec_for_another_mode_count_is_refused() {
         let case = case();
         let model = crate::structure::modal_model(&case).unwrap();
         let mut spec = crate::plan::run_spec(&case, &model, 0.5, 5500.0, AeroModel::Strip).unwrap();
-        spec.sample_stride = 2;
-        spec.early_stop = Some(EarlyStop {
-            check_every_steps: 3,
-            min_steps: 0,
-            zeta_tolerance: 1e-4,
-        });
-        let e = check_spec(&model, &spec).unwrap_err().to_string();
+        spec.initial_q.push(0.0);
+        let e = check_spec_against_model(&model, &spec)
+            .unwrap_err()
+            .to_string();
         assert!(
-            e.contains("early_stop.check_every_steps") && e.contains('3'),
+            e.contains("initial_q") && e.contains("one value per mode"),
             "{e}"
         );
-        spec.early_stop = Some(EarlyStop {
-            check_every_steps: 4,
-            min_steps: 0,
-            zeta_tolerance: f64::NAN,
-        });
-        let e = check_spec(&model, &spec).unwrap_err().to_string();
-        assert!(e.contains("early_stop.zeta_tolerance"), "{e}");
     }
 }
