@@ -7,7 +7,9 @@
 //! files, outside comments, string and character literals, `use crate::{a, b::c}`
 //! groups included; a path through a re-export of lib.rs (`crate::Case`) counts as the
 //! module it re-exports. `src/<m>.rs` and every file under `src/<m>/` belong to module
-//! `<m>`; lib.rs is the root and has no edges. The crate's own code names its siblings
+//! `<m>`; lib.rs is the root and has no edges. Tests are left out (files named
+//! `tests.rs` or `*_tests.rs`, and `#[cfg(test)]` items): they sit above every module
+//! and may use any of them. The crate's own code names its siblings
 //! only with `crate::` paths (`super::` is left for a module's own children, such as
 //! its tests), and any other `crate::<name>` fails the test, so a new way of naming a
 //! module cannot slip past it.
@@ -69,6 +71,50 @@ fn code_only(src: &str) -> String {
             }
         }
     }
+    out
+}
+
+/// `code` (as [`code_only`] gives it) without its `#[cfg(test)]` items: a `mod x;`
+/// declaration up to its `;`, an item with a body up to its closing brace.
+fn without_tests(code: &str) -> String {
+    let mut out = String::with_capacity(code.len());
+    let mut rest = code;
+    while let Some(at) = rest.find("#[cfg(test)]") {
+        out.push_str(&rest[..at]);
+        let item = &rest[at..];
+        let mut depth = 0usize;
+        let mut end = item.len();
+        for (k, ch) in item.char_indices() {
+            match ch {
+                '[' | '(' => depth += 1,
+                ']' | ')' => depth -= 1,
+                ';' if depth == 0 => {
+                    end = k + 1;
+                    break;
+                }
+                '{' if depth == 0 => {
+                    let mut braces = 0usize;
+                    for (j, c) in item[k..].char_indices() {
+                        match c {
+                            '{' => braces += 1,
+                            '}' => {
+                                braces -= 1;
+                                if braces == 0 {
+                                    end = k + j + 1;
+                                    break;
+                                }
+                            }
+                            _ => {}
+                        }
+                    }
+                    break;
+                }
+                _ => {}
+            }
+        }
+        rest = &item[end..];
+    }
+    out.push_str(rest);
     out
 }
 
@@ -153,10 +199,11 @@ fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for p in &files {
         let m = module_of(p);
-        if m == "lib" {
+        let stem = p.file_stem().unwrap().to_str().unwrap();
+        if m == "lib" || stem == "tests" || stem.ends_with("_tests") {
             continue;
         }
-        let code = code_only(&std::fs::read_to_string(p).unwrap());
+        let code = without_tests(&code_only(&std::fs::read_to_string(p).unwrap()));
         let edges = graph.entry(m.clone()).or_default();
         for name in crate_paths(&code) {
             let target = if modules.contains(&name) {
@@ -227,10 +274,9 @@ fn the_modules_import_in_no_circle_and_limits_imports_nothing() {
     let limits =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/limits.rs"))
             .unwrap();
-    let code = code_only(&limits);
-    let body = code.split("#[cfg(test)]").next().unwrap();
+    let code = without_tests(&code_only(&limits));
     assert!(
-        !body.lines().any(|l| l.trim_start().starts_with("use ")),
+        !code.lines().any(|l| l.trim_start().starts_with("use ")),
         "limits.rs imports something"
     );
 }
@@ -246,6 +292,12 @@ fn the_reader_finds_paths_and_circles() {
         "/* crate::h */ $crate::j::K; crate::k::L\n",
     ));
     assert_eq!(crate_paths(&code), ["b", "c", "j", "k"]);
+    let code = without_tests(&code_only(concat!(
+        "use crate::a;\n#[cfg(test)]\n#[path = \"t.rs\"]\nmod t;\n",
+        "#[cfg(test)]\nmod tests { use crate::b; fn f() { crate::c::g(); } }\n",
+        "fn h() { crate::d::i() }\n",
+    )));
+    assert_eq!(crate_paths(&code), ["a", "d"]);
     let g = |edges: &[(&str, &str)]| {
         let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
         for (a, b) in edges {

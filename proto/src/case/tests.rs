@@ -1,8 +1,9 @@
 //! Every error path of the case parser, and the shipped cases.
 
 use super::*;
+use std::path::{Path, PathBuf};
 
-const GOLAND: &str = include_str!("../../cases/goland.toml");
+const GOLAND: &str = include_str!("../../../cases/goland.toml");
 
 fn parse(text: &str) -> Result<Case, CaseError> {
     Case::from_toml_str(text, "test.toml", Path::new("."))

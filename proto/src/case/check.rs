@@ -1,0 +1,520 @@
+//! The one check of a case's values, [`Case::check`], and its helpers: one function
+//! per table of the case file.
+
+use super::*;
+use crate::check::{bad, count, finite, positive, range, text, VResult, ValidationError};
+use crate::limits;
+
+impl Case {
+    /// Checks every value of the case: each count within [`limits`], each table
+    /// consistent, each number finite and within its physical range. The one check of
+    /// a case: [`Case::from_toml_str`] runs it after parsing, the codec after decoding
+    /// a [`crate::wire::CaseData`]. Fields are named as in the case file (`sweep.machs[1]`,
+    /// `envelope.q_pa[0]`); data read from the files a case names under their own
+    /// names (`structure.points_m`, `structure.deflections_m[k]`).
+    pub fn check(&self) -> Result<(), ValidationError> {
+        check_name(&self.name)?;
+        check_planform(&self.planform)?;
+        check_section(&self.section)?;
+        check_structure(&self.structure, &self.planform)?;
+        let modes = self.structure.mode_count();
+        check_flow(&self.flow)?;
+        check_sweep(&self.sweep)?;
+        check_run(&self.run, modes)?;
+        check_tsd(&self.tsd)?;
+        if let Some(e) = &self.flight.envelope {
+            check_envelope(e)?;
+        }
+        if let Some(r) = &self.flight.speed_index {
+            check_speed_index(r, modes)?;
+        }
+        Ok(())
+    }
+}
+
+fn check_name(name: &str) -> VResult {
+    crate::keys::check_chunk("case name", name).map_err(|_| {
+        bad(
+            "name",
+            format!("{name:?}"),
+            "use 1 to 96 letters, digits, '-', '_' or '.' (it names output files and bus keys)",
+        )
+    })
+}
+
+fn check_planform(p: &Planform) -> VResult {
+    positive("planform.root_chord_m", p.root_chord_m, "root chord in m")?;
+    positive("planform.tip_chord_m", p.tip_chord_m, "tip chord in m")?;
+    positive("planform.semispan_m", p.semispan_m, "semispan in m")?;
+    range(
+        "planform.leading_edge_sweep_deg",
+        p.leading_edge_sweep_deg,
+        -60.0,
+        70.0,
+        "sweep angle in degrees",
+    )?;
+    if p.tip_chord_m > 2.0 * p.root_chord_m {
+        return Err(bad(
+            "planform.tip_chord_m",
+            p.tip_chord_m,
+            format!(
+                "more than twice the root chord {} m: inverse taper this strong is not supported",
+                p.root_chord_m
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Largest thickness over chord of a section (small-disturbance theory).
+const MAX_THICKNESS_RATIO: f64 = 0.25;
+
+fn check_section(s: &Section) -> VResult {
+    let thin = "a thin section: small-disturbance theory";
+    match s {
+        Section::ParabolicArc { thickness_ratio } => {
+            positive("section.thickness_ratio", *thickness_ratio, thin)?;
+            range(
+                "section.thickness_ratio",
+                *thickness_ratio,
+                0.0,
+                MAX_THICKNESS_RATIO,
+                thin,
+            )
+        }
+        Section::Naca4 {
+            code,
+            max_camber,
+            camber_position,
+            thickness_ratio,
+        } => {
+            let digits: Vec<u32> = code.chars().filter_map(|c| c.to_digit(10)).collect();
+            if code.len() != 4 || digits.len() != 4 {
+                return Err(bad(
+                    "section.code",
+                    format!("{code:?}"),
+                    "must be four digits such as \"0012\"",
+                ));
+            }
+            let (m, p, t) = (
+                digits[0] as f64 / 100.0,
+                digits[1] as f64 / 10.0,
+                (digits[2] * 10 + digits[3]) as f64 / 100.0,
+            );
+            if (*max_camber, *camber_position, *thickness_ratio) != (m, p, t) {
+                return Err(bad(
+                    "section.code",
+                    format!("{code:?}"),
+                    format!("says camber {m}, position {p}, thickness {t}, not {max_camber}, {camber_position}, {thickness_ratio}"),
+                ));
+            }
+            if t <= 0.0 || t > MAX_THICKNESS_RATIO {
+                return Err(bad(
+                    "section.code",
+                    format!("{code:?}"),
+                    "thickness must be 1 to 25 % of chord",
+                ));
+            }
+            if (m > 0.0) != (p > 0.0) {
+                return Err(bad(
+                    "section.code",
+                    format!("{code:?}"),
+                    "camber and its position must both be zero or both be set",
+                ));
+            }
+            Ok(())
+        }
+        Section::Table {
+            file,
+            half_thickness: pts,
+        } => {
+            let field = "section.file";
+            let shown = format!("{file:?}");
+            text(field, file)?;
+            if pts.len() < 3 || pts.len() > limits::MAX_TABLE_POINTS {
+                return Err(bad(
+                    field,
+                    &shown,
+                    format!(
+                        "{file} has {} points; 3 to {} are needed",
+                        pts.len(),
+                        limits::MAX_TABLE_POINTS
+                    ),
+                ));
+            }
+            if let Some((i, p)) = pts
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !(p.0.is_finite() && p.1.is_finite()))
+            {
+                return Err(bad(
+                    field,
+                    &shown,
+                    format!("{file}: point {} ({}, {}) is not finite", i + 1, p.0, p.1),
+                ));
+            }
+            for (i, w) in pts.windows(2).enumerate() {
+                if w[1].0 <= w[0].0 {
+                    return Err(bad(
+                        field,
+                        &shown,
+                        format!(
+                            "{file}: x/c must increase strictly (row {} has {} after {})",
+                            i + 2,
+                            w[1].0,
+                            w[0].0
+                        ),
+                    ));
+                }
+            }
+            let (x0, x1) = (pts[0].0, pts[pts.len() - 1].0);
+            if x0.abs() > 1e-9 || (x1 - 1.0).abs() > 1e-9 {
+                return Err(bad(
+                    field,
+                    &shown,
+                    format!("{file}: x/c must run from 0 to 1, found {x0} to {x1}"),
+                ));
+            }
+            if let Some(p) = pts.iter().find(|p| p.1 < 0.0 || p.1 > 0.15) {
+                return Err(bad(
+                    field,
+                    &shown,
+                    format!(
+                        "{file}: half-thickness z/c = {} at x/c = {} is outside [0, 0.15]",
+                        p.1, p.0
+                    ),
+                ));
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Largest structural damping coefficient g (Eq. 27): g = 0.5 is a damping ratio of
+/// 0.25 in every mode, far above any structure's.
+const MAX_STRUCTURAL_DAMPING_G: f64 = 0.5;
+
+fn check_structure(s: &Structure, planform: &Planform) -> VResult {
+    range(
+        "structure.structural_damping_g",
+        s.structural_damping_g(),
+        0.0,
+        MAX_STRUCTURAL_DAMPING_G,
+        "structural damping coefficient g",
+    )?;
+    match s {
+        Structure::Beam(b) => {
+            let chord = "fraction of chord aft of the leading edge";
+            let (ea, cg) = (
+                b.elastic_axis_chord_fraction,
+                b.center_of_gravity_chord_fraction,
+            );
+            range("structure.elastic_axis_chord_fraction", ea, 0.0, 1.0, chord)?;
+            range(
+                "structure.center_of_gravity_chord_fraction",
+                cg,
+                0.0,
+                1.0,
+                chord,
+            )?;
+            let m = b.mass_per_length_kg_m;
+            let ia = b.inertia_about_elastic_axis_kg_m;
+            positive("structure.mass_per_length_kg_m", m, "kg/m")?;
+            positive("structure.inertia_about_elastic_axis_kg_m", ia, "kg m")?;
+            positive(
+                "structure.bending_stiffness_n_m2",
+                b.bending_stiffness_n_m2,
+                "N m^2",
+            )?;
+            positive(
+                "structure.torsion_stiffness_n_m2",
+                b.torsion_stiffness_n_m2,
+                "N m^2",
+            )?;
+            // Positive definiteness of the section mass matrix: I_ea > m x_theta^2.
+            let x_theta = (cg - ea) * planform.root_chord_m;
+            if ia <= m * x_theta * x_theta {
+                return Err(bad(
+                    "structure.inertia_about_elastic_axis_kg_m",
+                    ia,
+                    format!("must exceed m x_cg^2 = {:.4} kg m (the inertia of the mass offset alone); the section mass matrix is not positive definite", m * x_theta * x_theta),
+                ));
+            }
+            count("structure.elements", b.elements, 1, limits::MAX_ELEMENTS)?;
+            count("structure.modes", b.modes, 1, limits::MAX_MODES)?;
+            if b.modes > 2 * b.elements {
+                let e = b.elements;
+                return Err(bad(
+                    "structure.modes",
+                    b.modes,
+                    format!("more than the 2 x {e} = {} bending and torsion modes that {e} elements can resolve", 2 * e),
+                ));
+            }
+            Ok(())
+        }
+        Structure::Modes(t) => {
+            text("structure.file", &t.file)?;
+            let n = t.frequencies_hz.len();
+            if n == 0 || n > limits::MAX_MODES {
+                return Err(bad(
+                    "structure.frequencies_hz",
+                    format!("{n} values"),
+                    format!("give 1 to {} frequencies", limits::MAX_MODES),
+                ));
+            }
+            for (i, f) in t.frequencies_hz.iter().enumerate() {
+                positive(
+                    &format!("structure.frequencies_hz[{i}]"),
+                    *f,
+                    "a frequency in Hz",
+                )?;
+            }
+            if t.generalized_masses_kg_m2.len() != n {
+                return Err(bad(
+                    "structure.generalized_masses_kg_m2",
+                    format!("{} values", t.generalized_masses_kg_m2.len()),
+                    format!("must give one per frequency ({n})"),
+                ));
+            }
+            for (i, m) in t.generalized_masses_kg_m2.iter().enumerate() {
+                positive(
+                    &format!("structure.generalized_masses_kg_m2[{i}]"),
+                    *m,
+                    "a mass in kg m^2",
+                )?;
+            }
+            let pts = t.points_m.len();
+            if !(3..=limits::MAX_TABLE_POINTS).contains(&pts) {
+                return Err(bad(
+                    "structure.points_m",
+                    format!("{pts} points"),
+                    format!(
+                        "{} gives {pts} points; 3 to {} are needed",
+                        t.file,
+                        limits::MAX_TABLE_POINTS
+                    ),
+                ));
+            }
+            for (i, (x, y)) in t.points_m.iter().enumerate() {
+                finite(&format!("structure.points_m[{i}].x"), *x)?;
+                finite(&format!("structure.points_m[{i}].y"), *y)?;
+            }
+            if t.deflections_m.len() != n {
+                return Err(bad(
+                    "structure.deflections_m",
+                    format!("{} modes", t.deflections_m.len()),
+                    format!("must have one row per frequency ({n})"),
+                ));
+            }
+            for (k, row) in t.deflections_m.iter().enumerate() {
+                if row.len() != pts {
+                    return Err(bad(
+                        format!("structure.deflections_m[{k}]"),
+                        format!("{} values", row.len()),
+                        format!("must have one value per point ({pts})"),
+                    ));
+                }
+                for (i, x) in row.iter().enumerate() {
+                    finite(&format!("structure.deflections_m[{k}][{i}]"), *x)?;
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+fn check_flow(f: &Flow) -> VResult {
+    range("flow.gamma", f.gamma, 1.01, 2.0, "ratio of specific heats")?;
+    range(
+        "flow.alpha_deg",
+        f.alpha_deg,
+        -limits::MAX_ALPHA_DEG,
+        limits::MAX_ALPHA_DEG,
+        "small-disturbance angle of attack, degrees",
+    )?;
+    match f.velocity {
+        VelocityRule::Fixed { velocity_m_s } => positive("flow.velocity_m_s", velocity_m_s, "m/s"),
+        VelocityRule::FromMach { speed_of_sound_m_s } => {
+            positive("flow.speed_of_sound_m_s", speed_of_sound_m_s, "m/s")
+        }
+        VelocityRule::StandardAtmosphere => Ok(()),
+    }
+}
+
+/// A list of Mach numbers: 1 to [`limits::MAX_MACHS`], each a [`Mach`]; `increasing`:
+/// strictly.
+fn check_machs(field: &str, machs: &[Mach], increasing: bool) -> VResult {
+    if machs.is_empty() || machs.len() > limits::MAX_MACHS {
+        return Err(bad(
+            field,
+            format!("{} values", machs.len()),
+            format!("give 1 to {} Mach numbers", limits::MAX_MACHS),
+        ));
+    }
+    for (i, m) in machs.iter().enumerate() {
+        let f = format!("{field}[{i}]");
+        Mach::check(&f, m.get())?;
+        if increasing && i > 0 && m.get() <= machs[i - 1].get() {
+            return Err(bad(f, m.get(), "Mach numbers must increase strictly"));
+        }
+    }
+    Ok(())
+}
+
+fn check_sweep(s: &SweepPlan) -> VResult {
+    check_machs("sweep.machs", &s.machs, false)?;
+    positive("sweep.q_min_pa", s.q_min_pa, "lowest dynamic pressure, Pa")?;
+    positive("sweep.q_max_pa", s.q_max_pa, "highest dynamic pressure, Pa")?;
+    if s.q_max_pa <= s.q_min_pa {
+        return Err(bad(
+            "sweep.q_max_pa",
+            s.q_max_pa,
+            format!("must exceed q_min_pa = {}", s.q_min_pa),
+        ));
+    }
+    range(
+        "sweep.q_rel_tolerance",
+        s.q_rel_tolerance,
+        1e-6,
+        0.5,
+        "relative bracket width",
+    )?;
+    count(
+        "sweep.max_runs_per_mach",
+        s.max_runs_per_mach,
+        2,
+        limits::MAX_RUNS_PER_MACH,
+    )
+}
+
+fn check_run(r: &RunPlan, modes: usize) -> VResult {
+    for (field, v) in [
+        ("run.initial_q", &r.initial_q),
+        ("run.initial_qdot", &r.initial_qdot),
+    ] {
+        if v.len() > modes {
+            return Err(bad(
+                field,
+                format!("{} values", v.len()),
+                format!("more values than the {modes} modes kept"),
+            ));
+        }
+        let max = limits::MAX_INITIAL;
+        for (i, x) in v.iter().enumerate() {
+            range(
+                &format!("{field}[{i}]"),
+                *x,
+                -max,
+                max,
+                "generalised coordinate",
+            )?;
+        }
+    }
+    if r.initial_q.iter().chain(&r.initial_qdot).all(|x| *x == 0.0) {
+        return Err(bad(
+            "run.initial_q",
+            format!("{:?}", r.initial_q),
+            "the initial condition is at rest: give some mode a deflection or velocity",
+        ));
+    }
+    range(
+        "run.cycles",
+        r.cycles,
+        1.0,
+        1000.0,
+        "cycles of the lowest mode",
+    )?;
+    count("run.steps_per_period", r.steps_per_period, 8, 100_000)?;
+    if let Some(n) = r.steps {
+        count("run.steps", n, 10, limits::MAX_STEPS as usize)?;
+    }
+    if let Some(dt) = r.time_step_s {
+        positive("run.time_step_s", dt, "time step in seconds")?;
+        range("run.time_step_s", dt, 1e-9, 1.0, "time step in seconds")?;
+    }
+    count(
+        "run.sample_stride",
+        r.sample_stride,
+        1,
+        limits::MAX_STRIDE as usize,
+    )
+}
+
+fn check_tsd(t: &TsdPlan) -> VResult {
+    positive("tsd.time_step", t.time_step, "nondimensional time step")?;
+    range(
+        "tsd.time_step",
+        t.time_step,
+        1e-4,
+        2.0,
+        "nondimensional time step",
+    )?;
+    count(
+        "tsd.steady_max_steps",
+        t.steady_max_steps,
+        1,
+        limits::MAX_STEADY_STEPS,
+    )?;
+    range(
+        "tsd.steady_tolerance",
+        t.steady_tolerance,
+        1e-14,
+        1.0,
+        "relative residual",
+    )
+}
+
+fn check_envelope(e: &Envelope) -> VResult {
+    check_machs("envelope.mach", &e.machs, true)?;
+    let field = match e.limit {
+        EnvelopeLimit::DynamicPressurePa => "envelope.q_pa",
+        EnvelopeLimit::AltitudeM => "envelope.altitude_m",
+    };
+    if e.values.len() != e.machs.len() {
+        return Err(bad(
+            field,
+            format!("{} values", e.values.len()),
+            format!("give one per envelope.mach ({})", e.machs.len()),
+        ));
+    }
+    for (i, v) in e.values.iter().enumerate() {
+        let f = format!("{field}[{i}]");
+        match e.limit {
+            EnvelopeLimit::DynamicPressurePa => positive(&f, *v, "dynamic pressure in Pa")?,
+            // The table of the standard atmosphere (flutter_engine::atmosphere).
+            EnvelopeLimit::AltitudeM => range(
+                &f,
+                *v,
+                -2000.0,
+                32_000.0,
+                "geometric altitude in m, -2 km to 32 km",
+            )?,
+        }
+    }
+    Ok(())
+}
+
+fn check_speed_index(r: &SpeedIndexReference, modes: usize) -> VResult {
+    if r.torsion_mode >= modes {
+        return Err(bad(
+            "speed_index.torsion_mode",
+            r.torsion_mode + 1,
+            format!("must name one of the structure's {modes} modes (1 to {modes})"),
+        ));
+    }
+    positive(
+        "speed_index.reference_volume_m3",
+        r.volume_m3,
+        "reference volume of the mass ratio, m^3",
+    )?;
+    positive(
+        "speed_index.mass_kg",
+        r.mass_kg,
+        "mass of the wing panel, kg",
+    )?;
+    positive(
+        "speed_index.semichord_m",
+        r.semichord_m,
+        "reference semichord, m",
+    )
+}
