@@ -65,10 +65,10 @@ pub fn flight_condition(case: &Case, mach: f64, q_pa: f64) -> Result<FlightCondi
     })
 }
 
-/// Whether the aerodynamic model `aero` takes Mach `mach`: [`AeroModel::mach_range`]'s
-/// check (each method's range is stated once, as a
-/// [`flutter_proto::limits::MachRange`]). The reason of a refusal names the range and
-/// the method. The planner's check ([`run_spec`]) and the run's.
+/// Whether the aerodynamic model `aero` takes Mach `mach`: its
+/// [`AeroModel::mach_range`] (strip theory [0, 1), TSD (0, 1.2]; each range stated
+/// once, in [`flutter_proto::limits::MachRange`]). The reason of a refusal names the
+/// range and the method.
 pub fn check_mach(aero: AeroModel, mach: f64) -> Result<(), String> {
     aero.mach_range().check(mach)
 }

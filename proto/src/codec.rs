@@ -282,9 +282,10 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
 }
 
 /// The generator of the codec's part of the [`wire::messages!`] table: the encoding and
-/// decoding of each kind's body.
+/// decoding of each kind's body, and the typed decoders (`decode_claim`, ...), each a
+/// [`decode`] that refuses a frame of another kind ([`DecodeError::WrongKind`]).
 macro_rules! body_codec {
-    ($($byte:literal => $name:ident($ty:ty),)+) => {
+    ($($byte:literal => $name:ident($ty:ty) $(-> $decoder:ident)?,)+) => {
         /// The bincode body of a message (the payload alone, as serde writes it).
         fn encode_body<C: bincode::config::Config>(
             m: &Message,
@@ -301,74 +302,26 @@ macro_rules! body_codec {
                 $(Kind::$name => Message::$name(body::<$ty>(kind, b)?),)+
             })
         }
+
+        $($(
+            #[doc = concat!(
+                "Decodes a frame that must be a [`Message::", stringify!($name),
+                "`] ([`decode`]: header, checksum, body and validation)."
+            )]
+            pub fn $decoder(bytes: &[u8]) -> Result<$ty, DecodeError> {
+                match decode(bytes)? {
+                    Message::$name(x) => Ok(x),
+                    other => Err(DecodeError::WrongKind {
+                        expected: stringify!($name),
+                        found: other.kind_name(),
+                    }),
+                }
+            }
+        )?)+
     };
 }
 
 wire::messages!(body_codec);
-
-macro_rules! typed_decoder {
-    ($(#[$doc:meta])* $name:ident, $variant:ident, $ty:ty) => {
-        $(#[$doc])*
-        pub fn $name(bytes: &[u8]) -> Result<$ty, DecodeError> {
-            match decode(bytes)? {
-                Message::$variant(x) => Ok(x),
-                other => Err(DecodeError::WrongKind {
-                    expected: stringify!($variant),
-                    found: other.kind_name(),
-                }),
-            }
-        }
-    };
-}
-
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyRequest`].
-    decode_steady_request, SteadyRequest, wire::SteadyRequest);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyReply`].
-    decode_steady_reply, SteadyReply, wire::SteadyReply);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyUpload`].
-    decode_steady_upload, SteadyUpload, Box<wire::SteadyUpload>);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SteadyAck`].
-    decode_steady_ack, SteadyAck, wire::SteadyAck);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::CoordinatorInfo`].
-    decode_coordinator_info, CoordinatorInfo, wire::CoordinatorInfo);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::Claim`].
-    decode_claim, Claim, wire::Claim);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::ClaimReply`].
-    decode_claim_reply, ClaimReply, wire::ClaimReply);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::CaseData`] (hash checked).
-    decode_case_data, CaseData, Box<wire::CaseData>);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::RunResult`].
-    decode_run_result, RunResult, wire::RunResult);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::ResultAck`].
-    decode_result_ack, ResultAck, wire::ResultAck);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::Cancel`].
-    decode_cancel, Cancel, wire::Cancel);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::WorkerStatus`].
-    decode_worker_status, WorkerStatus, wire::WorkerStatus);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::MonitorView`].
-    decode_monitor_view, MonitorView, wire::MonitorView);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SweepStatus`].
-    decode_sweep_status, SweepStatus, wire::SweepStatus);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SampleBatch`].
-    decode_sample_batch, SampleBatch, wire::SampleBatch);
-typed_decoder!(
-    /// Decodes a frame that must be a [`wire::SurfaceFrame`].
-    decode_surface_frame, SurfaceFrame, Box<wire::SurfaceFrame>);
 
 #[cfg(test)]
 pub(crate) mod tests {
@@ -1059,6 +1012,67 @@ pub(crate) mod tests {
             e.to_string().contains("job.spec.steps")
                 && e.to_string().contains(&u64::MAX.to_string())
         );
+    }
+
+    /// A job's spec is checked against its own method's Mach range, and its early-stop
+    /// rule: checks at a positive multiple of the sample stride, a finite positive
+    /// damping tolerance (the rules the engine's run checked before; moved here, the
+    /// one check of a spec).
+    #[test]
+    fn specs_outside_their_method_or_with_bad_early_stop_rules_are_refused() {
+        use crate::job::EarlyStop;
+        let refused = |f: fn(&mut Job)| match decode(&encode(&job_with(f)).unwrap()) {
+            Err(DecodeError::Invalid { error, .. }) => error,
+            other => panic!("accepted or wrong error: {other:?}"),
+        };
+        let e = refused(|j| j.spec.mach = 1.0);
+        assert_eq!(e.field, "job.spec.mach");
+        assert!(e.reason.contains("subsonic"), "{e}");
+        let e = refused(|j| {
+            j.spec.aero = AeroModel::Tsd;
+            j.spec.mach = 0.0;
+        });
+        assert_eq!(e.field, "job.spec.mach");
+        assert!(e.reason.starts_with("must lie in (0, 1.2]"), "{e}");
+        let mut j = job();
+        j.spec.aero = AeroModel::Tsd;
+        j.spec.mach = 1.1;
+        j.validate().unwrap();
+        // sample_stride is 2.
+        let e = refused(|j| {
+            j.spec.early_stop = Some(EarlyStop {
+                check_every_steps: 3,
+                min_steps: 0,
+                zeta_tolerance: 1e-4,
+            })
+        });
+        assert_eq!(e.field, "job.spec.early_stop.check_every_steps");
+        assert!(e.to_string().contains('3'), "{e}");
+        let e = refused(|j| {
+            j.spec.early_stop = Some(EarlyStop {
+                check_every_steps: 0,
+                min_steps: 0,
+                zeta_tolerance: 1e-4,
+            })
+        });
+        assert_eq!(e.field, "job.spec.early_stop.check_every_steps");
+        for z in [f64::NAN, 0.0, -1e-4, f64::INFINITY] {
+            let mut j = job();
+            j.spec.early_stop = Some(EarlyStop {
+                check_every_steps: 4,
+                min_steps: 0,
+                zeta_tolerance: z,
+            });
+            let e = j.validate().unwrap_err();
+            assert_eq!(e.field, "job.spec.early_stop.zeta_tolerance", "{z}");
+        }
+        let mut j = job();
+        j.spec.early_stop = Some(EarlyStop {
+            check_every_steps: 4,
+            min_steps: 8,
+            zeta_tolerance: 1e-4,
+        });
+        j.validate().unwrap();
     }
 
     fn case_data(c: Case) -> Message {

@@ -53,11 +53,23 @@ fn attempt(field: &str, a: u32) -> VResult {
     }
 }
 
-/// Checks a run specification: Mach number, dynamic pressure, velocity, initial
-/// condition, step count, time step and stride all finite and within limits.
+/// The one check of a run specification's own values, run by the codec on every
+/// decoded [`Job`] (the trust boundary) and by the coordinator before it sends one:
+/// the Mach number within its method's range ([`crate::AeroModel::mach_range`]), the
+/// dynamic pressure in (0, [`limits::MAX_Q_PA`]] (the matched point p = 2 Q / (gamma
+/// M^2) and the flutter search never ask for Q = 0), velocity, initial condition (1
+/// to [`limits::MAX_MODES`] modes), step count, time step and stride finite and within
+/// limits, and the early-stop rule (checks at a positive multiple of the sample
+/// stride, a finite positive damping tolerance). What needs the structural model (one
+/// initial value per mode of the case) is the engine's
+/// `aeroelastic::check_spec_against_model`. A spec planned from a checked case
+/// (`flutter_engine::plan::run_spec`) always passes.
 pub fn validate_spec(prefix: &str, s: &RunSpec) -> VResult {
     let f = |name: &str| format!("{prefix}.{name}");
-    Mach::check(&f("mach"), s.mach)?;
+    s.aero
+        .mach_range()
+        .check(s.mach)
+        .map_err(|reason| bad(f("mach"), s.mach, reason))?;
     positive(&f("q_pa"), s.q_pa)?;
     range(&f("q_pa"), s.q_pa, 0.0, limits::MAX_Q_PA)?;
     positive(&f("velocity_m_s"), s.velocity_m_s)?;
@@ -105,6 +117,22 @@ pub fn validate_spec(prefix: &str, s: &RunSpec) -> VResult {
             s.sample_stride,
             format!("must be 1 to {}", limits::MAX_STRIDE),
         ));
+    }
+    if let Some(e) = &s.early_stop {
+        if e.check_every_steps == 0 || e.check_every_steps % s.sample_stride as u64 != 0 {
+            return Err(bad(
+                f("early_stop.check_every_steps"),
+                e.check_every_steps,
+                "must be a positive multiple of sample_stride",
+            ));
+        }
+        if !(e.zeta_tolerance.is_finite() && e.zeta_tolerance > 0.0) {
+            return Err(bad(
+                f("early_stop.zeta_tolerance"),
+                e.zeta_tolerance,
+                "must be finite and positive",
+            ));
+        }
     }
     Ok(())
 }
@@ -1041,35 +1069,36 @@ impl WireError {
     }
 }
 
-/// The table of the bus messages: kind byte, variant and payload type. Everything that lists
+/// The table of the bus messages: kind byte, variant, payload type and, for a message
+/// a receiver expects on its own, the name of its typed decoder. Everything that lists
 /// the kinds is generated from it, by handing the table to a generator macro
 /// (`messages!(generator)`): here [`Message`], [`Kind`] (the header's kind byte),
 /// validation and names (`message_types!`); in [`crate::codec`] the encoding and
-/// decoding of bodies (`codec::body_codec!`). The codec's part
+/// decoding of bodies and the typed decoders (`codec::body_codec!`). The codec's part
 /// is generated there, not here, so that this module does not depend on the codec
 /// that depends on it. Payload types are written with `$crate::wire::` paths: the
 /// generators expand in their own modules.
 macro_rules! messages {
     ($generate:ident) => {
         $generate! {
-            1 => Claim($crate::wire::Claim),
-            2 => ClaimReply($crate::wire::ClaimReply),
-            3 => CaseData(Box<$crate::wire::CaseData>),
-            4 => SampleBatch($crate::wire::SampleBatch),
+            1 => Claim($crate::wire::Claim) -> decode_claim,
+            2 => ClaimReply($crate::wire::ClaimReply) -> decode_claim_reply,
+            3 => CaseData(Box<$crate::wire::CaseData>) -> decode_case_data,
+            4 => SampleBatch($crate::wire::SampleBatch) -> decode_sample_batch,
             5 => Progress($crate::wire::Progress),
-            6 => RunResult($crate::wire::RunResult),
-            7 => ResultAck($crate::wire::ResultAck),
-            8 => Cancel($crate::wire::Cancel),
-            9 => WorkerStatus($crate::wire::WorkerStatus),
-            10 => SweepStatus($crate::wire::SweepStatus),
-            11 => MonitorView($crate::wire::MonitorView),
+            6 => RunResult($crate::wire::RunResult) -> decode_run_result,
+            7 => ResultAck($crate::wire::ResultAck) -> decode_result_ack,
+            8 => Cancel($crate::wire::Cancel) -> decode_cancel,
+            9 => WorkerStatus($crate::wire::WorkerStatus) -> decode_worker_status,
+            10 => SweepStatus($crate::wire::SweepStatus) -> decode_sweep_status,
+            11 => MonitorView($crate::wire::MonitorView) -> decode_monitor_view,
             12 => Error($crate::wire::WireError),
-            13 => SurfaceFrame(Box<$crate::wire::SurfaceFrame>),
-            14 => SteadyRequest($crate::wire::SteadyRequest),
-            15 => SteadyReply($crate::wire::SteadyReply),
-            16 => SteadyUpload(Box<$crate::wire::SteadyUpload>),
-            17 => SteadyAck($crate::wire::SteadyAck),
-            18 => CoordinatorInfo($crate::wire::CoordinatorInfo),
+            13 => SurfaceFrame(Box<$crate::wire::SurfaceFrame>) -> decode_surface_frame,
+            14 => SteadyRequest($crate::wire::SteadyRequest) -> decode_steady_request,
+            15 => SteadyReply($crate::wire::SteadyReply) -> decode_steady_reply,
+            16 => SteadyUpload(Box<$crate::wire::SteadyUpload>) -> decode_steady_upload,
+            17 => SteadyAck($crate::wire::SteadyAck) -> decode_steady_ack,
+            18 => CoordinatorInfo($crate::wire::CoordinatorInfo) -> decode_coordinator_info,
         }
     };
 }
@@ -1078,7 +1107,7 @@ pub(crate) use messages;
 /// The generator of this module's part of the [`messages!`] table: [`Message`],
 /// [`Kind`], validation and names.
 macro_rules! message_types {
-    ($($byte:literal => $name:ident($ty:ty),)+) => {
+    ($($byte:literal => $name:ident($ty:ty) $(-> $decoder:ident)?,)+) => {
         /// Every bus message. The codec writes the variant as the header's kind byte.
         #[derive(Debug, Clone, PartialEq)]
         pub enum Message {
