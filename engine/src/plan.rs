@@ -65,14 +65,6 @@ pub fn flight_condition(case: &Case, mach: f64, q_pa: f64) -> Result<FlightCondi
     })
 }
 
-/// Whether the aerodynamic model `aero` takes Mach `mach`: its
-/// [`AeroModel::mach_range`] (strip theory [0, 1), TSD (0, 1.2]; each range stated
-/// once, in [`flutter_proto::limits::MachRange`]). The reason of a refusal names the
-/// range and the method.
-pub fn check_mach(aero: AeroModel, mach: f64) -> Result<(), String> {
-    aero.mach_range().check(mach)
-}
-
 /// The run at Mach `mach` and dynamic pressure `q_pa` for this case: velocity from the
 /// flow rule ([`flight_condition`]), initial condition and record length from `[run]`, time step from the
 /// highest natural frequency (strip theory) or the TSD time step (transonic solver).
@@ -83,7 +75,8 @@ pub fn run_spec(
     q_pa: f64,
     aero: AeroModel,
 ) -> Result<RunSpec, PlanError> {
-    check_mach(aero, mach).map_err(|reason| PlanError::Mach {
+    // Each method's Mach range is stated once, in `flutter_proto::limits::MachRange`.
+    aero.mach_range().check(mach).map_err(|reason| PlanError::Mach {
         mach,
         aero: aero.name(),
         reason,
