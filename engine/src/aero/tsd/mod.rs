@@ -124,6 +124,8 @@ pub mod forced;
 pub mod geometry;
 pub mod grid;
 pub mod loads;
+#[cfg(test)]
+mod lowk_tests;
 mod solver;
 pub mod state;
 mod steady;

@@ -414,6 +414,30 @@ fn thread_pool(threads: usize) -> Result<Option<rayon::ThreadPool>, TsdError> {
         })
 }
 
+/// The lifting far field on the outer span plane (issue 24): the ratio
+/// (d phi / d y) / phi at (y, z) (c_r) of the cross-flow potential of the trailing
+/// vortex sheet of an elliptically loaded wing of semispan `s` (c_r) with its image in
+/// the root plane. Far behind a subsonic wing the disturbance is two-dimensional in the
+/// Trefftz plane (phi_yy + phi_zz = 0, no Prandtl-Glauert stretching in y or z); the
+/// elliptic sheet's potential is that of a flat plate of span 2 s moving normal to
+/// itself, phi = Re F, F(w) = i (sqrt(w^2 - s^2) - w), w = y + i z, and d phi / d y =
+/// Re F'(w). Far from the sheet F ~ -i s^2 / (2 w), the 2-D doublet, ratio -2 y / r^2;
+/// at y = 1.5 s (the meshes' outer span plane) the sheet's extent matters (at z -> 0
+/// the ratio is -s^2 / ((y^2 - s^2) (y - sqrt(y^2 - s^2))), 1.57 times the doublet's). The ratio is even in z
+/// and does not depend on the circulation. The old condition, normal incidence alone,
+/// tends to phi_y = 0 as the frequency falls: a wall half a semispan outboard of the
+/// tip, whose image wing raised the lift by 5 % and lagged it by 1.5 degrees at
+/// k = 0.01 (semispan 2 c, M 0.5).
+pub(super) fn trefftz_side_ratio(y: f64, z: f64, s: f64) -> f64 {
+    use nalgebra::Complex;
+    let w = Complex::new(y, z);
+    let i = Complex::new(0.0, 1.0);
+    let root = (w - s).sqrt() * (w + s).sqrt();
+    let f = i * (root - w);
+    let fp = i * (w / root - 1.0);
+    fp.re / f.re
+}
+
 /// Build stage: the fixed coefficients of the step on `grid`: the equation's
 /// coefficients at the configured Mach number and gas, the mesh metrics, the planform
 /// `stations` (the chords and shear rates; the leading edges are the solver's) and the
@@ -494,6 +518,16 @@ fn stencil(cfg: &TsdConfig, grid: &Grid, stations: Stations) -> Stencil {
         lam_up: 1.0 - 1.0 / m,
         lam_dn: 1.0 + 1.0 / m,
         mach_slope: if m > 1.0 { (m * m - 1.0).sqrt() } else { 0.0 },
+        side_robin: if nrbc && !grid.two_d && m < 1.0 {
+            let y = grid.eta.nodes[nj - 1];
+            grid.zeta
+                .nodes
+                .iter()
+                .map(|&z| trefftz_side_ratio(y, z, grid.tip))
+                .collect()
+        } else {
+            vec![0.0; nk]
+        },
         tri_eta,
         tri_z_open,
         tri_z_cut,
@@ -1025,5 +1059,38 @@ fn run<T: Send, F: Fn(usize, &mut [T]) + Sync + Send>(
             .chunks_mut(chunk)
             .enumerate()
             .for_each(|(c, s)| f(c, s)),
+    }
+}
+
+#[cfg(test)]
+mod trefftz_tests {
+    use super::trefftz_side_ratio;
+
+    #[test]
+    fn trefftz_ratio_has_the_doublet_and_sheet_limits() {
+        // Far away: the 2-D doublet, d phi / dy / phi = -2 y / r^2.
+        let (y, z) = (300.0, 40.0);
+        let r = trefftz_side_ratio(y, z, 1.0);
+        let d = -2.0 * y / (y * y + z * z);
+        assert!((r / d - 1.0).abs() < 1e-4, "{r} vs {d}");
+        // Near the sheet's plane outboard of the tip:
+        // -s^2 / ((y^2 - s^2) (y - sqrt(y^2 - s^2))).
+        let (y, s) = (3.0, 2.0);
+        let r = trefftz_side_ratio(y, 1e-4, s);
+        let q: f64 = y * y - s * s;
+        let e = -s * s / (q * (y - q.sqrt()));
+        assert!((r / e - 1.0).abs() < 1e-6, "{r} vs {e}");
+        // Even in z; and a finite difference of phi = Re F.
+        assert!(
+            (trefftz_side_ratio(3.0, 0.7, 2.0) - trefftz_side_ratio(3.0, -0.7, 2.0)).abs() < 1e-12
+        );
+        let phi = |y: f64, z: f64| {
+            let w = nalgebra::Complex::new(y, z);
+            let i = nalgebra::Complex::new(0.0, 1.0);
+            (i * ((w - s).sqrt() * (w + s).sqrt() - w)).re
+        };
+        let (y, z, h) = (3.0, 0.7, 1e-5);
+        let fd = (phi(y + h, z) - phi(y - h, z)) / (2.0 * h) / phi(y, z);
+        assert!((trefftz_side_ratio(y, z, s) - fd).abs() < 1e-6);
     }
 }

@@ -225,6 +225,11 @@ pub(super) struct Stencil {
     /// steady outgoing simple wave at the top, bottom and outer span planes,
     /// d phi / dn = -sqrt(M^2 - 1) phi_x (see [`super::FarField`]).
     pub mach_slope: f64,
+    /// Outer span plane, per zeta node: the ratio d phi / d eta / phi of the lifting
+    /// (z-antisymmetric) part of the far field, the Trefftz-plane potential of the
+    /// trailing vortex sheet ([`super::solver::trefftz_side_ratio`]); zero in 2-D, with
+    /// the reflecting far field and in a supersonic free stream.
+    pub side_robin: Vec<f64>,
     /// Factored eta operator (every interior xi plane) and zeta operators of the open
     /// and the cut (wing, wake) columns.
     pub tri_eta: Tri,
@@ -419,6 +424,12 @@ impl Stencil {
                     for k in 0..nk {
                         let pt = ((it[k] - ph[k]) + (ph[k] - m1[k])) * half_inv_dt;
                         ry[k] = -c * self.mach * pt;
+                        // The lifting part of the far field decays as the trailing
+                        // vortex sheet's cross-flow potential (explicit in the step).
+                        let r = self.side_robin[k];
+                        if r != 0.0 {
+                            ry[k] += c * r * 0.5 * (ps[k] - ps[nk - 1 - k]);
+                        }
                         if slope > 0.0 {
                             ry[k] -= c * slope * ux(k);
                         }

@@ -1,0 +1,282 @@
+//! The linear limit at low reduced frequency (issue 24): diagnostics and checks of the
+//! thin-section TSD loads against Theodorsen with Prandtl-Glauert (2-D).
+
+use super::*;
+use crate::aero::strip::theodorsen::{theodorsen_exact, C64};
+use flutter_proto::case::{Planform, Section};
+
+fn rect(semispan: f64) -> Planform {
+    Planform {
+        root_chord_m: 1.0,
+        tip_chord_m: 1.0,
+        semispan_m: semispan,
+        leading_edge_sweep_deg: 0.0,
+    }
+}
+
+fn flat() -> Section {
+    Section::ParabolicArc {
+        thickness_ratio: 0.0,
+    }
+}
+
+/// Theodorsen with Prandtl-Glauert: the circulatory part divided by beta, the
+/// apparent mass unchanged. C_L and C_M (quarter chord, nose up) per unit complex
+/// amplitude of pitch about the quarter chord (rad) or plunge (up, chords); c = U = 1.
+pub(super) fn theodorsen_pg(k: f64, mach: f64, pitch: bool) -> (C64, C64) {
+    let beta = (1.0 - mach * mach).sqrt();
+    let b = 0.5;
+    let xa = 0.25;
+    let w = 2.0 * k;
+    let iw = C64::new(0.0, w);
+    let w2 = C64::new(-w * w, 0.0);
+    let c = theodorsen_exact(k) / beta;
+    let a = 2.0 * xa - 1.0;
+    let pi = std::f64::consts::PI;
+    let z = C64::new(0.0, 0.0);
+    let one = C64::new(1.0, 0.0);
+    let (al, ald, aldd, hd, hdd) = if pitch {
+        (one, iw, w2, z, z)
+    } else {
+        (z, z, z, iw, w2)
+    };
+    let circ = al - hd + ald * (b * (0.5 - a));
+    let l = (-hdd + ald - aldd * (b * a)) * (pi * b * b) + c * circ * (2.0 * pi * b);
+    let m_ea = (hdd * (-b * a) - ald * (b * (0.5 - a)) - aldd * (b * b * (0.125 + a * a)))
+        * (pi * b * b)
+        + c * circ * (2.0 * pi * b * b * (a + 0.5));
+    let m_qc = m_ea + l * (xa - 0.25);
+    (l * 2.0, m_qc * 2.0)
+}
+
+pub(super) fn run2d(
+    mach: f64,
+    grid: GridSpec,
+    far: FarField,
+    dt: f64,
+    k: f64,
+    pitch: bool,
+    cycles: usize,
+) -> (ForcedResult, f64) {
+    let mut c = TsdConfig::new(mach, rect(1.0), flat(), 0.0);
+    c.two_d = true;
+    c.grid = grid;
+    c.dt = dt;
+    c.far_field = far;
+    let mut s = Solver::new(c).unwrap();
+    let motion = if pitch {
+        ForcedMotion::Pitch { axis_xc: 0.25 }
+    } else {
+        ForcedMotion::Plunge
+    };
+    let r = s
+        .forced(&ForcedSpec {
+            motion,
+            amplitude: 0.001,
+            reduced_frequency: k,
+            cycles,
+            fourier_cycles: 1,
+        })
+        .unwrap();
+    let kk = r.k_used;
+    (r, kk)
+}
+
+fn wrap(d: f64) -> f64 {
+    let mut d = d;
+    while d > 180.0 {
+        d -= 360.0;
+    }
+    while d < -180.0 {
+        d += 360.0;
+    }
+    d
+}
+
+pub(super) fn compare(r: &ForcedResult, k: f64, mach: f64, pitch: bool) -> [f64; 4] {
+    let (l, m) = theodorsen_pg(k, mach, pitch);
+    let hl = C64::new(r.cl.re, r.cl.im);
+    let hm = C64::new(r.cm.re, r.cm.im);
+    [
+        100.0 * (hl.norm() / l.norm() - 1.0),
+        wrap((hl.arg() - l.arg()).to_degrees()),
+        100.0 * (hm.norm() / m.norm() - 1.0),
+        wrap((hm.arg() - m.arg()).to_degrees()),
+    ]
+}
+
+fn env_f(name: &str, d: f64) -> f64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(d)
+}
+fn env_u(name: &str, d: usize) -> usize {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(d)
+}
+
+#[test]
+#[ignore = "diagnostic: LOWK_* environment variables choose the run"]
+fn lowk_diagnostic_2d() {
+    let mach = env_f("LOWK_MACH", 0.5);
+    let mut g = GridSpec {
+        nx_upstream: 8,
+        nx_wing: 30,
+        nx_downstream: 10,
+        dx_min: 0.01,
+        nz: 30,
+        dz_min: 0.025,
+        ..GridSpec::paper()
+    };
+    g.x_max = env_f("LOWK_XMAX", g.x_max);
+    g.x_min = env_f("LOWK_XMIN", g.x_min);
+    g.z_max = env_f("LOWK_ZMAX", g.z_max);
+    g.nz = env_u("LOWK_NZ", g.nz);
+    g.nx_downstream = env_u("LOWK_NXD", g.nx_downstream);
+    g.nx_upstream = env_u("LOWK_NXU", g.nx_upstream);
+    let far = if env_u("LOWK_REFL", 0) == 1 {
+        FarField::Reflecting
+    } else {
+        FarField::NonReflecting
+    };
+    let dt = env_f("LOWK_DT", 0.05);
+    let cycles = env_u("LOWK_CYCLES", 3);
+    let ks: Vec<f64> = std::env::var("LOWK_K")
+        .unwrap_or("0.01,0.03,0.1,0.3,1.0".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    eprintln!("grid {g:?} far {far:?} dt {dt} cycles {cycles}");
+    for &k in &ks {
+        for pitch in [false, true] {
+            let (r, kk) = run2d(mach, g.clone(), far, dt, k, pitch, cycles);
+            let e = compare(&r, kk, mach, pitch);
+            eprintln!(
+                "M {mach} k {kk:.4} {:6}: CL {:+6.2} % {:+6.2} deg   CM {:+6.2} % {:+6.2} deg  |CL| {:.4}",
+                if pitch { "pitch" } else { "plunge" },
+                e[0], e[1], e[2], e[3], r.cl.magnitude()
+            );
+        }
+    }
+}
+
+/// The doublet lattice's total lift and quarter-chord moment of the half wing of a
+/// rectangle of chord 1 and semispan `semi`, per unit complex amplitude of plunge (up,
+/// chords) and pitch about the quarter chord (rad), in chords^2 and chords^3.
+pub(super) fn dlm_rect(semi: f64, mach: f64, k: f64, nc: usize, ns: usize) -> [(C64, C64); 2] {
+    use crate::aero::dlm::{AicGeometry, ChordwiseSpacing, DlmMesh, KernelApprox};
+    let mesh = DlmMesh::new(&rect(semi), nc, ns, ChordwiseSpacing::Uniform).unwrap();
+    let g = AicGeometry::new(&mesh, mach, true, KernelApprox::Quartic).unwrap();
+    let b = 0.5;
+    let mut d = nalgebra::DMatrix::zeros(0, 0);
+    g.fill(k / b, &mut d);
+    let mut rhs = nalgebra::DMatrix::zeros(mesh.len(), 2);
+    for (i, bx) in mesh.boxes.iter().enumerate() {
+        rhs[(i, 0)] = C64::new(0.0, k / b);
+        rhs[(i, 1)] = C64::new(-1.0, -(k / b) * (bx.control.0 - 0.25));
+    }
+    let x = d.lu().solve(&rhs).unwrap();
+    let mut out = [(C64::new(0.0, 0.0), C64::new(0.0, 0.0)); 2];
+    for (m, o) in out.iter_mut().enumerate() {
+        for (i, bx) in mesh.boxes.iter().enumerate() {
+            let l = x[(i, m)] * bx.area_m2;
+            o.0 += l;
+            o.1 -= l * (bx.force.0 - 0.25);
+        }
+    }
+    out
+}
+
+/// The TSD solver's total loads as [`dlm_rect`], thin rectangle, and the k used.
+pub(super) fn tsd_rect(
+    semi: f64,
+    mach: f64,
+    grid: GridSpec,
+    far: FarField,
+    dt: f64,
+    k: f64,
+    cycles: usize,
+) -> ([(C64, C64); 2], f64) {
+    let mut out = [(C64::new(0.0, 0.0), C64::new(0.0, 0.0)); 2];
+    let mut k_used = k;
+    for (m, (motion, amplitude)) in [
+        (ForcedMotion::Plunge, 0.001),
+        (ForcedMotion::Pitch { axis_xc: 0.25 }, 1e-3),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut c = TsdConfig::new(mach, rect(semi), flat(), 0.0);
+        c.grid = grid.clone();
+        c.dt = dt;
+        c.far_field = far;
+        c.threads = 1;
+        let mut s = Solver::new(c).unwrap();
+        let r = s
+            .forced(&ForcedSpec {
+                motion,
+                amplitude,
+                reduced_frequency: k,
+                cycles,
+                fourier_cycles: 1,
+            })
+            .unwrap();
+        k_used = r.k_used;
+        let area = s.reference_area();
+        out[m] = (
+            C64::new(r.cl.re, r.cl.im) * area,
+            C64::new(r.cm.re, r.cm.im) * area,
+        );
+    }
+    (out, k_used)
+}
+
+#[test]
+#[ignore = "diagnostic: LOWK_* environment variables choose the run"]
+fn lowk_diagnostic_3d() {
+    let mach = env_f("LOWK_MACH", 0.5);
+    let semi = env_f("LOWK_SEMI", 2.0);
+    let mut g = GridSpec::by_name(&std::env::var("LOWK_GRID").unwrap_or("coarse".into())).unwrap();
+    g.x_max = env_f("LOWK_XMAX", g.x_max);
+    g.x_min = env_f("LOWK_XMIN", g.x_min);
+    g.z_max = env_f("LOWK_ZMAX", g.z_max);
+    g.nz = env_u("LOWK_NZ", g.nz);
+    g.nx_downstream = env_u("LOWK_NXD", g.nx_downstream);
+    g.nx_upstream = env_u("LOWK_NXU", g.nx_upstream);
+    g.y_max_over_tip = env_f("LOWK_YMAX", g.y_max_over_tip);
+    g.ny_outboard = env_u("LOWK_NYO", g.ny_outboard);
+    let far = if env_u("LOWK_REFL", 0) == 1 {
+        FarField::Reflecting
+    } else {
+        FarField::NonReflecting
+    };
+    let dt = env_f("LOWK_DT", 0.05);
+    let cycles = env_u("LOWK_CYCLES", 3);
+    let (nc, ns) = (env_u("LOWK_NC", 12), env_u("LOWK_NS", 24));
+    let ks: Vec<f64> = std::env::var("LOWK_K")
+        .unwrap_or("0.01,0.03,0.1,0.3,1.0".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    eprintln!("semispan {semi} grid {g:?} far {far:?} dt {dt} cycles {cycles}");
+    for &k in &ks {
+        let (t, kk) = tsd_rect(semi, mach, g.clone(), far, dt, k, cycles);
+        let d = dlm_rect(semi, mach, kk, nc, ns);
+        for (m, name) in ["plunge", "pitch"].iter().enumerate() {
+            let (lt, mt) = t[m];
+            let (ld, md) = d[m];
+            eprintln!(
+                "M {mach} k {kk:.4} {name:6}: L {:+6.2} % {:+6.2} deg (DLM {:.4} at {:+.2} deg)  dM/|L| {:.4} c (M TSD {:.4} at {:+.1}, DLM {:.4} at {:+.1})",
+                100.0 * (lt.norm() / ld.norm() - 1.0),
+                wrap((lt.arg() - ld.arg()).to_degrees()),
+                ld.norm(),
+                ld.arg().to_degrees(),
+                (mt - md).norm() / ld.norm(),
+                mt.norm(), mt.arg().to_degrees(), md.norm(), md.arg().to_degrees()
+            );
+        }
+    }
+}
