@@ -280,3 +280,83 @@ fn lowk_diagnostic_3d() {
         }
     }
 }
+
+/// The linear limit across the band (issue 24): a thin rectangular wing of semispan 2
+/// chords (the BMP rig's planform) at M 0.5, forced plunge and pitch about the quarter
+/// chord, k = 0.02 to 1, TSD against the doublet lattice (12 x 24 boxes). See
+/// `BAND_*` for the tolerances.
+#[test]
+fn thin_wing_loads_match_the_doublet_lattice_across_the_band() {
+    let mach = 0.5;
+    let semi = 2.0;
+    let mut failures = Vec::new();
+    for (k, dt, cycles) in BAND_RUNS {
+        let (t, kk) = tsd_rect(
+            semi,
+            mach,
+            GridSpec::coarse(),
+            FarField::NonReflecting,
+            dt,
+            k,
+            cycles,
+        );
+        let d = dlm_rect(semi, mach, kk, 12, 24);
+        for (m, name) in ["plunge", "pitch"].iter().enumerate() {
+            let ((lt, mt), (ld, md)) = (t[m], d[m]);
+            let e_mag = lt.norm() / ld.norm() - 1.0;
+            let e_ph = wrap((lt.arg() - ld.arg()).to_degrees());
+            let e_m = (mt - md).norm() / ld.norm();
+            eprintln!(
+                "band k {kk:.4} {name}: |L| {:+.2} %, phase {e_ph:+.2} deg, moment {e_m:.4} c |L|",
+                100.0 * e_mag
+            );
+            let (mag_tol, ph_tol, cp_tol) = if k < 0.5 {
+                (BAND_MAG_TOL, BAND_PHASE_TOL_DEG, BAND_CP_TOL_CHORD)
+            } else {
+                (HIGH_K_MAG_TOL, HIGH_K_PHASE_TOL_DEG, HIGH_K_CP_TOL_CHORD)
+            };
+            if e_mag.abs() > mag_tol {
+                failures.push(format!("k {kk:.3} {name}: |L| {:+.2} %", 100.0 * e_mag));
+            }
+            if e_ph.abs() > ph_tol {
+                failures.push(format!("k {kk:.3} {name}: phase {e_ph:+.2} deg"));
+            }
+            if e_m > cp_tol {
+                failures.push(format!("k {kk:.3} {name}: moment {e_m:.4} c"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// (k, dt in c_r / U, cycles) of the band test on the coarse mesh (41 x 14 x 28). The
+/// time step is 1/1000 of the period or finer below k 0.1 (dt 0.1 and 0.025 agree
+/// within 0.01 deg at k 0.03); two cycles suffice below k 0.5 (2, 3 and 5 cycles agree
+/// within 0.01 % and 0.01 deg), eight at k 1, where the record still matters.
+const BAND_RUNS: [(f64, f64, usize); 5] = [
+    (0.02, 0.1, 2),
+    (0.05, 0.1, 2),
+    (0.1, 0.05, 2),
+    (0.3, 0.05, 2),
+    (1.0, 0.05, 8),
+];
+
+/// Lift tolerances for k 0.02 to 0.3: 3 % and 2 degrees (the issue's targets). Measured
+/// after the fix: |L| -1.9 to -0.2 %, phase 0.0 to +1.4 deg (the coarse mesh's k 0.3
+/// phase +1.3 deg falls to +0.7 deg on the fine mesh; the DLM changes by about 1 % on
+/// the next doubling of boxes). Before the fix the lift phase was -1.5 to -2.0 deg
+/// below k 0.05 (of a quadrature part that is itself only 0.5 to 1.4 deg there).
+const BAND_MAG_TOL: f64 = 0.03;
+const BAND_PHASE_TOL_DEG: f64 = 2.0;
+/// At k 1 (k M / beta^2 = 0.67, acoustic wavelength about 2 chords) the TSD lift is
+/// 6 to 8 % above the lattice's and 2 to 4 deg behind it, changing with the record
+/// length (2 to 8 cycles) and the mesh (fine: +4.7 %), not with dt: acoustic waves
+/// reflected by the stretched far field, a limitation this test bounds, not the low-k
+/// defect of issue 24. Tolerance 10 % and 5 degrees.
+const HIGH_K_MAG_TOL: f64 = 0.10;
+const HIGH_K_PHASE_TOL_DEG: f64 = 5.0;
+/// The moment about the quarter chord as the centre-of-pressure shift it implies,
+/// |M_tsd - M_dlm| / |L_dlm|, chords: measured 0.001 to 0.015 for k <= 0.3, tolerance
+/// 0.02 chord; 0.053 at k 1 (eight cycles), tolerance 0.08 chord.
+const BAND_CP_TOL_CHORD: f64 = 0.02;
+const HIGH_K_CP_TOL_CHORD: f64 = 0.08;

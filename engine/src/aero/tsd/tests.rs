@@ -326,10 +326,16 @@ fn pitching_and_plunging_flat_plate_match_theodorsen() {
 
 #[test]
 fn rectangular_wing_lift_slope_matches_helmbold() {
-    // Helmbold's lifting-surface estimate with Prandtl-Glauert (Diederich's form for
-    // zero sweep): CL_alpha = 2 pi A / (2 + sqrt(4 + (A beta)^2)), A the full-wing
-    // aspect ratio. Helmbold is itself within about 2-3 % of lifting-surface theory for
-    // a rectangular wing, hence the 5 % tolerance. Paper mesh, semispan 3.33 c (A = 6.66).
+    // Steady lift of the rectangular wing of semispan 3.33 c (A = 6.66) at M 0.5 on the
+    // paper mesh against the doublet lattice at k = 0.001 (12 x 24 boxes, the steady
+    // limit of an independent lifting-surface solution): within 3 % (measured -1.2 %;
+    // the DLM changes by about 1 % on the next doubling of boxes). Helmbold's estimate
+    // with Prandtl-Glauert (Diederich's form for zero sweep), CL_alpha = 2 pi A / (2 +
+    // sqrt(4 + (A beta)^2)), is printed beside it and bounds the lift within 10 %: at
+    // A beta = 5.8 it lies 6 % above the lattice for this rectangle. Until issue 24 the
+    // TSD lift sat 0.3 % from Helmbold, 5 % above the lattice: the outer span plane was
+    // a wall half a semispan outboard of the tip in the steady limit (see
+    // `solver::trefftz_side_ratio`).
     let mach: f64 = 0.5;
     let mut c = TsdConfig::new(mach, rect(3.33), flat(), 1.0);
     c.dt = 0.2;
@@ -340,15 +346,26 @@ fn rectangular_wing_lift_slope_matches_helmbold() {
     let a = 2.0 * 3.33;
     let beta = (1.0 - mach * mach).sqrt();
     let cla = 2.0 * std::f64::consts::PI * a / (2.0 + (4.0 + (a * beta).powi(2)).sqrt());
-    let exact = cla * 1f64.to_radians();
+    let helmbold = cla * 1f64.to_radians();
+    // The DLM's half-wing lift per radian of pitch, per unit (half-wing) area.
+    let dlm = super::lowk_tests::dlm_rect(3.33, mach, 1e-3, 12, 24)[1]
+        .0
+        .re
+        / 3.33
+        * 1f64.to_radians();
     eprintln!(
-        "rectangular wing A {a}: {} steps, converged {}, CL {cl:.5} Helmbold {exact:.5} ({:+.2} %)",
+        "rectangular wing A {a}: {} steps, converged {}, CL {cl:.5}, DLM {dlm:.5} ({:+.2} %), Helmbold {helmbold:.5} ({:+.2} %)",
         rep.steps,
         rep.converged,
-        100.0 * (cl / exact - 1.0)
+        100.0 * (cl / dlm - 1.0),
+        100.0 * (cl / helmbold - 1.0)
     );
     assert!(rep.converged);
-    assert!((cl / exact - 1.0).abs() < 0.05, "CL {cl} vs {exact}");
+    assert!((cl / dlm - 1.0).abs() < 0.03, "CL {cl} vs DLM {dlm}");
+    assert!(
+        (cl / helmbold - 1.0).abs() < 0.10,
+        "CL {cl} vs Helmbold {helmbold}"
+    );
     // Section loads fall off towards the tip.
     let l = s.loads();
     assert!(l.section_cn[0] > l.section_cn[l.section_cn.len() - 1]);
