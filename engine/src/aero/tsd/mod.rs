@@ -84,7 +84,13 @@
 //!   corner with the outer span plane on the swept AGARD 445.6 mesh).
 //!   Top, bottom and outer span: the normal-incidence condition d phi / dn = -M phi_t
 //!   (exact for waves along the normal in the mesh frame; steady limit: the solid wall,
-//!   so steady solutions keep the far field of Eq. 6). phi_t is centred at t^n and
+//!   so steady solutions keep the far field of Eq. 6). On the outer span plane of a
+//!   subsonic 3-D mesh the lifting (z-antisymmetric) part of phi adds the Trefftz-plane
+//!   decay of the trailing vortex sheet, d phi_a / dy = R(y, z) phi_a, R the ratio of the
+//!   elliptic sheet's cross-flow potential (`solver::trefftz_side_ratio`; explicit in
+//!   the step, on the Newmark level): without it the condition tended, as k -> 0, to a
+//!   wall half a semispan outboard of the tip, whose image raised the lift by 5 % and
+//!   lagged it by 1.5-2 degrees at k 0.01-0.03 (issue 24). phi_t is centred at t^n and
 //!   implicit in the end rows of the zeta and eta factors. Measured: the impulsive start
 //!   on a resolved far field (walls at 6.5 c) has 6 % error against Wagner instead of
 //!   41 % with walls; on the usual stretched meshes unresolved short waves scatter off
