@@ -360,3 +360,56 @@ const HIGH_K_PHASE_TOL_DEG: f64 = 5.0;
 /// 0.02 chord; 0.053 at k 1 (eight cycles), tolerance 0.08 chord.
 const BAND_CP_TOL_CHORD: f64 = 0.02;
 const HIGH_K_CP_TOL_CHORD: f64 = 0.08;
+
+/// The 2-D linear limit across the band: a flat plate (zero thickness, 0.001 amplitude)
+/// in plunge and pitch about the quarter chord on the 2-D unsteady mesh (30 chordwise
+/// nodes, 20 upstream and downstream, 60 normal; far field at 15-26 c streamwise and
+/// 13 c normal), dt 0.05 c/U, against Theodorsen with Prandtl-Glauert at M 0.15, where
+/// Theodorsen is the low-Mach reference (Prandtl-Glauert changes the circulatory lift
+/// by 1 %; the compressible effects beyond it scale with k M / beta^2, at most 0.15 at
+/// k 1).
+/// Tolerances: |C_L| 3 % and phase 2 deg for k 0.02-0.3 (measured +0.06 to +2.3 %,
+/// -0.8 to +0.4 deg; the +2.3 % at k 0.02 falls to +0.3 % with the far field at 50 c,
+/// the 2-D far field's residual low-frequency reflection); 3 deg at k 1 (measured
+/// -2.4 deg in pitch, the compressible apparent-mass lag at k M = 0.15). At M 0.5
+/// Theodorsen with Prandtl-Glauert is no longer the solution (it misses the lag that
+/// compressibility adds to the circulatory lift); there the 3-D band test against the
+/// lattice is the check.
+#[test]
+fn flat_plate_loads_match_theodorsen_across_the_band_at_low_mach() {
+    let mach = 0.15;
+    let g = GridSpec {
+        nx_upstream: 20,
+        nx_wing: 30,
+        nx_downstream: 20,
+        dx_min: 0.01,
+        nz: 60,
+        dz_min: 0.025,
+        ..GridSpec::paper()
+    };
+    let mut failures = Vec::new();
+    for (k, cycles) in [(0.02, 2), (0.05, 2), (0.1, 3), (0.3, 3), (1.0, 3)] {
+        for pitch in [false, true] {
+            let (r, kk) = run2d(
+                mach,
+                g.clone(),
+                FarField::NonReflecting,
+                0.05,
+                k,
+                pitch,
+                cycles,
+            );
+            let e = compare(&r, kk, mach, pitch);
+            let name = if pitch { "pitch" } else { "plunge" };
+            eprintln!(
+                "2-D band M {mach} k {kk:.4} {name}: |CL| {:+.2} %, phase {:+.2} deg",
+                e[0], e[1]
+            );
+            let ph_tol = if k < 0.5 { 2.0 } else { 3.0 };
+            if e[0].abs() > 3.0 || e[1].abs() > ph_tol {
+                failures.push(format!("k {kk:.3} {name}: {:+.2} % {:+.2} deg", e[0], e[1]));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
