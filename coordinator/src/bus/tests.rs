@@ -3,13 +3,24 @@
 
 use super::monitor::{fetch_history, render, run_monitor, MonitorOptions};
 use super::*;
+use crate::exec::{Executor, JobTicket, RunOutcome, RunRecord};
 use flutter_engine::aeroelastic::{Sample, Sink};
+use flutter_proto::codec;
+use flutter_proto::keys;
 use flutter_proto::wire::Ending;
+use flutter_proto::wire::{
+    Claim, ClaimReply, Job, LeaseSecret, Message, RunResult, SampleBatch, Verdict,
+};
+use flutter_proto::Case;
 use flutter_proto::{AeroModel, RunSpec};
 use flutter_worker::net::open_loopback_peer;
 use flutter_worker::{NetOptions, Runner, Worker, WorkerOptions};
 use std::collections::HashSet;
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use zenoh::qos::CongestionControl;
+use zenoh::{Session, Wait};
 
 const GOLAND: &str = include_str!("../../../cases/goland.toml");
 
@@ -809,19 +820,25 @@ fn claims_prefer_jobs_that_do_not_wait_for_another_workers_steady_flow() {
     let preparing: HashSet<u64> = [0.7f64.to_bits()].into_iter().collect();
     // Two jobs at M 0.7 (being prepared elsewhere), then one at M 0.725.
     assert_eq!(
-        super::pick_queued(&[m(0.7), m(0.7), m(0.725)], &preparing),
+        super::lease::pick_queued(&[m(0.7), m(0.7), m(0.725)], &preparing),
         Some(2)
     );
     // A strip job (no steady flow) never waits.
-    assert_eq!(super::pick_queued(&[m(0.7), None], &preparing), Some(1));
+    assert_eq!(
+        super::lease::pick_queued(&[m(0.7), None], &preparing),
+        Some(1)
+    );
     // Nothing being prepared: plain queue order.
     assert_eq!(
-        super::pick_queued(&[m(0.7), m(0.725)], &HashSet::new()),
+        super::lease::pick_queued(&[m(0.7), m(0.725)], &HashSet::new()),
         Some(0)
     );
     // Everything would wait: the first.
-    assert_eq!(super::pick_queued(&[m(0.7), m(0.7)], &preparing), Some(0));
-    assert_eq!(super::pick_queued(&[], &preparing), None);
+    assert_eq!(
+        super::lease::pick_queued(&[m(0.7), m(0.7)], &preparing),
+        Some(0)
+    );
+    assert_eq!(super::lease::pick_queued(&[], &preparing), None);
 }
 
 /// One coordinator per sweep: a second coordinator of the same sweep id on the bus

@@ -1,0 +1,698 @@
+//! The Zenoh glue of the coordinator: [`ZenohExecutor`] declares the sweep's queryables,
+//! subscribers, publishers and token (one function each, in [`Declarations::declare`]
+//! and [`ZenohBus::declare`]), whose callbacks only decode and forward [`Event`]s to the
+//! lease state machine's thread ([`Core`]), and answers for the core through
+//! [`ZenohBus`].
+
+use super::lease::{Bus, Core, Event, Gauges};
+use super::steady::{SteadyStats, SteadyStore};
+use super::BusOptions;
+use crate::exec::{Executor, JobTicket, RunRecord};
+use anyhow::{anyhow, Context};
+use flutter_proto::codec::{self, case_hash};
+use flutter_proto::complaints::Complaints;
+use flutter_proto::keys;
+use flutter_proto::wire::{
+    CaseData, CoordinatorInfo, ErrorCode, Message, MonitorView, SweepStatus, WireError,
+};
+use flutter_proto::Case;
+use std::sync::atomic::Ordering;
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::query::{Query, Queryable};
+use zenoh::sample::SampleKind;
+use zenoh::{Session, Wait};
+
+/// Period of the rate-limited warnings about refused messages.
+const COMPLAINT_PERIOD: Duration = Duration::from_secs(5);
+
+/// The events the Zenoh callbacks send to the core.
+type Tx = Sender<Event<Query>>;
+
+fn zenoh_error(e: zenoh::Error) -> anyhow::Error {
+    anyhow!("zenoh: {e}")
+}
+
+fn encode(m: &Message) -> Vec<u8> {
+    codec::encode(m).unwrap_or_else(|e| {
+        tracing::error!("cannot encode {}: {e}", m.kind_name());
+        Vec::new()
+    })
+}
+
+fn reply(q: &Query, m: &Message) {
+    if let Err(e) = q.reply(q.key_expr().clone(), encode(m)).wait() {
+        tracing::debug!("reply on {}: {e}", q.key_expr());
+    }
+}
+
+fn reply_error(q: &Query, code: ErrorCode, message: String) {
+    let bytes = encode(&Message::Error(WireError { code, message }));
+    if let Err(e) = q.reply_err(bytes).wait() {
+        tracing::debug!("error reply on {}: {e}", q.key_expr());
+    }
+}
+
+/// The core's [`Bus`] over Zenoh: answers are query replies; the view and the status
+/// go out with CongestionControl::Drop, the cancels with Block and high priority.
+struct ZenohBus {
+    session: Session,
+    /// For the slot counts asked off the core thread.
+    tx: Tx,
+    view_pub: Publisher<'static>,
+    status_pub: Publisher<'static>,
+    cancel_pub: Publisher<'static>,
+}
+
+impl ZenohBus {
+    /// Declares the publishers of the view, the status and the cancels of `sweep`.
+    fn declare(session: &Session, sweep: &str, tx: Tx) -> anyhow::Result<ZenohBus> {
+        let publisher = |key: String| {
+            session
+                .declare_publisher(key)
+                .congestion_control(CongestionControl::Drop)
+                .priority(Priority::DataLow)
+                .wait()
+                .map_err(zenoh_error)
+        };
+        let view_pub = publisher(keys::view(sweep))?;
+        let status_pub = publisher(keys::status(sweep))?;
+        let cancel_pub = session
+            .declare_publisher(keys::cancel(sweep))
+            .congestion_control(CongestionControl::Block)
+            .priority(Priority::InteractiveHigh)
+            .wait()
+            .map_err(zenoh_error)?;
+        Ok(ZenohBus {
+            session: session.clone(),
+            tx,
+            view_pub,
+            status_pub,
+            cancel_pub,
+        })
+    }
+}
+
+impl Bus for ZenohBus {
+    type Request = Query;
+
+    fn reply(&self, to: &Query, m: &Message) {
+        reply(to, m)
+    }
+
+    fn reply_error(&self, to: &Query, code: ErrorCode, message: String) {
+        reply_error(to, code, message)
+    }
+
+    fn publish_view(&self, view: MonitorView) {
+        let _ = self
+            .view_pub
+            .put(encode(&Message::MonitorView(view)))
+            .wait();
+    }
+
+    fn publish_status(&self, status: &SweepStatus) {
+        let _ = self
+            .status_pub
+            .put(encode(&Message::SweepStatus(status.clone())))
+            .wait();
+    }
+
+    fn publish_cancel(&self, sealed: Vec<u8>) {
+        let _ = self.cancel_pub.put(sealed).wait();
+    }
+
+    fn ask_slots(&self, worker: &str) {
+        let (session, tx, id) = (self.session.clone(), self.tx.clone(), worker.to_string());
+        std::thread::spawn(move || {
+            if let Ok(replies) = session
+                .get(keys::worker_status(&id))
+                .timeout(Duration::from_secs(5))
+                .wait()
+            {
+                while let Ok(r) = replies.recv() {
+                    if let Ok(s) = r.result() {
+                        if let Ok(st) = codec::decode_worker_status(&s.payload().to_bytes()) {
+                            let _ = tx.send(Event::Slots(id.clone(), st.slots));
+                        }
+                    }
+                }
+            }
+        });
+    }
+}
+
+/// A queryable for requests of one message type: decodes each query's payload and
+/// forwards it to the core thread, or answers BadRequest (and logs) if it does not decode.
+fn request_queryable<T: Send + 'static>(
+    session: &Session,
+    key: String,
+    what: &'static str,
+    decode: fn(&[u8]) -> Result<T, codec::DecodeError>,
+    event: fn(Query, T, Vec<u8>) -> Event<Query>,
+    tx: Tx,
+    complaints: Arc<Complaints>,
+) -> anyhow::Result<Queryable<()>> {
+    session
+        .declare_queryable(key)
+        .complete(true)
+        .callback(move |q| {
+            let bytes = q
+                .payload()
+                .map(|p| p.to_bytes().into_owned())
+                .unwrap_or_default();
+            match decode(&bytes) {
+                Ok(m) => {
+                    let _ = tx.send(event(q, m, bytes));
+                }
+                Err(e) => {
+                    complaints.warn("undecodable requests", || {
+                        format!("refusing a {what} on {}: {e}", q.key_expr())
+                    });
+                    reply_error(&q, ErrorCode::BadRequest, e.to_string())
+                }
+            }
+        })
+        .wait()
+        .map_err(zenoh_error)
+}
+
+/// Parses the (job, attempt) of a run stream key `flutter/<sweep>/run/<job>/<attempt>/q`.
+fn job_attempt_of_stream(key: &str) -> Option<(u64, u32)> {
+    let mut it = key.rsplit('/');
+    let _q = it.next()?;
+    let attempt = it.next()?.parse().ok()?;
+    let job = it.next()?.parse().ok()?;
+    Some((job, attempt))
+}
+
+/// The subscriber to every run's stream of `sweep`: progress and sample batches, with
+/// their frames (to check the seal).
+fn stream_subscriber(
+    session: &Session,
+    sweep: &str,
+    tx: Tx,
+    complaints: Arc<Complaints>,
+) -> anyhow::Result<Subscriber<()>> {
+    session
+        .declare_subscriber(keys::run_streams_all(sweep))
+        .callback(move |s| {
+            let key = s.key_expr().as_str();
+            let Some((job, attempt)) = job_attempt_of_stream(key) else {
+                return;
+            };
+            let frame = s.payload().to_bytes().into_owned();
+            match codec::decode(&frame) {
+                Ok(m) => {
+                    let _ = tx.send(Event::Stream(job, attempt, m, frame));
+                }
+                Err(e) => {
+                    complaints.warn("undecodable messages", || {
+                        format!("undecodable message on {key}: {e}")
+                    });
+                }
+            }
+        })
+        .wait()
+        .map_err(zenoh_error)
+}
+
+/// The queryable of the case by content hash (answered in the callback: the case never
+/// changes).
+fn case_queryable(session: &Session, sweep: &str, case: &Case) -> anyhow::Result<Queryable<()>> {
+    let hash = case_hash(case);
+    let case_bytes = codec::encode(&Message::CaseData(Box::new(CaseData {
+        hash,
+        case: case.clone(),
+    })))
+    .context("encoding the case")?;
+    let sweep = sweep.to_string();
+    session
+        .declare_queryable(keys::case_all(&sweep))
+        .complete(true)
+        .callback(move |q| {
+            if q.key_expr().as_str() == keys::case(&sweep, hash) {
+                if let Err(e) = q.reply(q.key_expr().clone(), case_bytes.clone()).wait() {
+                    tracing::debug!("case reply: {e}");
+                }
+            } else {
+                reply_error(&q, ErrorCode::NotFound, format!("no case {}", q.key_expr()));
+            }
+        })
+        .wait()
+        .map_err(zenoh_error)
+}
+
+/// The queryable saying who coordinates the sweep (host, process, Zenoh id, locators),
+/// asked by a second coordinator before it refuses to start.
+fn coordinator_info_queryable(
+    session: &Session,
+    opts: &BusOptions,
+) -> anyhow::Result<Queryable<()>> {
+    let info = codec::encode(&Message::CoordinatorInfo(CoordinatorInfo {
+        sweep: opts.sweep.clone(),
+        host: opts.host.clone(),
+        pid: std::process::id(),
+        zid: session.zid().to_string(),
+        locators: session
+            .info()
+            .locators()
+            .wait()
+            .iter()
+            .map(|l| l.to_string())
+            .take(256)
+            .collect(),
+    }))
+    .context("encoding the coordinator info")?;
+    session
+        .declare_queryable(keys::coordinator(&opts.sweep))
+        .complete(true)
+        .callback(move |q| {
+            if let Err(e) = q.reply(q.key_expr().clone(), info.clone()).wait() {
+                tracing::debug!("coordinator info reply: {e}");
+            }
+        })
+        .wait()
+        .map_err(zenoh_error)
+}
+
+/// The queryable of each active run's history (its samples so far), for monitors.
+fn history_queryable(session: &Session, sweep: &str, tx: Tx) -> anyhow::Result<Queryable<()>> {
+    session
+        .declare_queryable(keys::history_all(sweep))
+        .complete(true)
+        .callback(move |q| match keys::job_of_history(q.key_expr().as_str()) {
+            Some(job) => {
+                let _ = tx.send(Event::History(q, job));
+            }
+            None => reply_error(&q, ErrorCode::BadRequest, "no job id".into()),
+        })
+        .wait()
+        .map_err(zenoh_error)
+}
+
+/// The subscriber to the workers' liveliness tokens (with the history: tokens declared
+/// before it are seen too).
+fn worker_token_subscriber(session: &Session, tx: Tx) -> anyhow::Result<Subscriber<()>> {
+    session
+        .liveliness()
+        .declare_subscriber(keys::worker_tokens_all())
+        .history(true)
+        .callback(move |s| {
+            if let Some(id) = keys::worker_of_token(s.key_expr().as_str()) {
+                let _ = tx.send(Event::Worker(id.to_string(), s.kind() == SampleKind::Put));
+            }
+        })
+        .wait()
+        .map_err(zenoh_error)
+}
+
+/// The steady-flow store of the sweep: flows persisted in `opts.steady_dir` are loaded,
+/// and each uploaded flow is checked against `case` before it is kept.
+fn steady_store(case: &Case, hash: u64, opts: &BusOptions) -> SteadyStore {
+    let check_case = Arc::new(case.clone());
+    let steady = SteadyStore::open(
+        hash,
+        opts.steady_dir.clone(),
+        opts.steady_lease_timeout,
+        opts.steady_retry,
+        Box::new(move |f| {
+            flutter_engine::aeroelastic::tsd::check_steady_flow(
+                &check_case,
+                f.mach,
+                &flutter_engine::aeroelastic::steady_wire::from_wire(f),
+            )
+            .map_err(|e| e.to_string())
+        }),
+    );
+    if steady.stats.loaded > 0 {
+        tracing::info!(
+            "sweep {}: {} steady flows loaded from the sweep directory",
+            opts.sweep,
+            steady.stats.loaded
+        );
+    }
+    steady
+}
+
+/// What a sweep declares on the bus, held while it runs (dropping one undeclares it),
+/// in the order of declaration; the coordinator's liveliness token comes after all.
+// Held for their drop (it undeclares them), never read.
+#[allow(dead_code)]
+#[derive(Debug)]
+struct Declarations {
+    /// Every run's stream (`run/**`): progress and sample batches.
+    streams: Subscriber<()>,
+    /// Claims of jobs (long-polled queries).
+    claims: Queryable<()>,
+    /// Requests for steady flows.
+    steady_requests: Queryable<()>,
+    /// Uploads of steady flows computed under a lease.
+    steady_uploads: Queryable<()>,
+    /// Final results (the reply is the acknowledgement).
+    results: Queryable<()>,
+    /// The case, by content hash.
+    case: Queryable<()>,
+    /// Who coordinates this sweep (refuses a second coordinator).
+    coordinator_info: Queryable<()>,
+    /// Each active run's history, for monitors.
+    history: Queryable<()>,
+    /// The workers' liveliness tokens.
+    worker_tokens: Subscriber<()>,
+}
+
+impl Declarations {
+    /// Declares, in this order, everything of `case` served as sweep `opts.sweep` on
+    /// `session` but the publishers and the token; the callbacks forward to `tx`.
+    fn declare(
+        session: &Session,
+        case: &Case,
+        opts: &BusOptions,
+        tx: &Tx,
+        complaints: &Arc<Complaints>,
+    ) -> anyhow::Result<Declarations> {
+        let sweep = opts.sweep.as_str();
+        Ok(Declarations {
+            streams: stream_subscriber(session, sweep, tx.clone(), complaints.clone())?,
+            claims: request_queryable(
+                session,
+                keys::claim(sweep),
+                "claim",
+                codec::decode_claim,
+                |q, c, _| Event::Claim(q, c),
+                tx.clone(),
+                complaints.clone(),
+            )?,
+            steady_requests: request_queryable(
+                session,
+                keys::steady(sweep),
+                "steady request",
+                codec::decode_steady_request,
+                Event::SteadyRequest,
+                tx.clone(),
+                complaints.clone(),
+            )?,
+            steady_uploads: request_queryable(
+                session,
+                keys::steady_upload(sweep),
+                "steady upload",
+                codec::decode_steady_upload,
+                Event::SteadyUpload,
+                tx.clone(),
+                complaints.clone(),
+            )?,
+            results: request_queryable(
+                session,
+                keys::done(sweep),
+                "result",
+                codec::decode_run_result,
+                Event::Result,
+                tx.clone(),
+                complaints.clone(),
+            )?,
+            case: case_queryable(session, sweep, case)?,
+            coordinator_info: coordinator_info_queryable(session, opts)?,
+            history: history_queryable(session, sweep, tx.clone())?,
+            worker_tokens: worker_token_subscriber(session, tx.clone())?,
+        })
+    }
+}
+
+/// The coordinator side of a sweep over Zenoh. See the module documentation.
+#[derive(Debug)]
+pub struct ZenohExecutor {
+    session: Session,
+    tx: Tx,
+    done_rx: Receiver<RunRecord>,
+    gauges: Gauges,
+    outstanding: usize,
+    core: Option<JoinHandle<()>>,
+    declarations: Option<Declarations>,
+    token: Option<zenoh::liveliness::LivelinessToken>,
+    local: Vec<Box<dyn LocalWorker>>,
+    endpoint: Option<String>,
+    complaints: Arc<Complaints>,
+}
+
+impl ZenohExecutor {
+    /// Serves `case` as sweep `opts.sweep` on `session`: declares the queryables and
+    /// subscribers, then the coordinator token. Refuses to start, naming where it
+    /// runs, if another coordinator of the same sweep id is on the bus (coordinators
+    /// of other sweeps share the bus and its workers).
+    pub fn start(session: Session, case: &Case, opts: BusOptions) -> anyhow::Result<ZenohExecutor> {
+        keys::check_sweep_id(&opts.sweep)?;
+        refuse_second_coordinator(&session, &opts.sweep)?;
+        ZenohExecutor::serve(session, case, opts)
+    }
+
+    /// [`ZenohExecutor::start`] without the check for another coordinator: the
+    /// declarations, the publishers, the core thread, then the token.
+    fn serve(session: Session, case: &Case, opts: BusOptions) -> anyhow::Result<ZenohExecutor> {
+        keys::check_sweep_id(&opts.sweep)?;
+        let hash = case_hash(case);
+        let (tx, rx) = mpsc::channel::<Event<Query>>();
+        let (done_tx, done_rx) = mpsc::channel();
+        let complaints = Arc::new(Complaints::new(COMPLAINT_PERIOD));
+        let declarations = Declarations::declare(&session, case, &opts, &tx, &complaints)?;
+        let bus = ZenohBus::declare(&session, &opts.sweep, tx.clone())?;
+        let steady = steady_store(case, hash, &opts);
+        let core = Core::new(opts.clone(), bus, hash, steady, done_tx, complaints.clone());
+        let gauges = core.gauges();
+        let core = std::thread::Builder::new()
+            .name(format!("coord-{}", opts.sweep))
+            .spawn(move || core.run(rx))
+            .context("starting the coordinator thread")?;
+        let token = session
+            .liveliness()
+            .declare_token(keys::coord_token(&opts.sweep))
+            .wait()
+            .map_err(zenoh_error)?;
+        tracing::info!(
+            "coordinator of sweep {} serving case {:016x}",
+            opts.sweep,
+            hash
+        );
+        Ok(ZenohExecutor {
+            session,
+            tx,
+            done_rx,
+            gauges,
+            outstanding: 0,
+            core: Some(core),
+            declarations: Some(declarations),
+            token: Some(token),
+            local: Vec::new(),
+            endpoint: None,
+            complaints,
+        })
+    }
+
+    /// Messages refused so far: undecodable, or not sealed by the holder of the lease
+    /// they speak for (each kind is logged at most every few seconds, with a count).
+    pub fn refused(&self) -> u64 {
+        self.complaints.total()
+    }
+
+    /// The steady-flow counters so far (computed by workers, loaded, served, ...).
+    pub fn steady_stats(&self) -> SteadyStats {
+        self.gauges
+            .steady_stats
+            .lock()
+            .map(|s| *s)
+            .unwrap_or_default()
+    }
+
+    /// The embedded default: serves `case` on `session`, a fresh private peer session
+    /// listening on the loopback `endpoint` (so no other coordinator can be on it),
+    /// then starts `workers` local workers of `slots` each with `start_worker(endpoint,
+    /// i)`, every one on its own session connected to it, all in this process. They
+    /// are stopped with the executor.
+    pub fn embedded(
+        session: Session,
+        endpoint: &str,
+        case: &Case,
+        mut opts: BusOptions,
+        workers: usize,
+        slots: usize,
+        start_worker: &mut StartLocalWorker<'_>,
+    ) -> anyhow::Result<ZenohExecutor> {
+        opts.parallelism.get_or_insert(workers * slots);
+        let mut ex = ZenohExecutor::serve(session, case, opts)?;
+        ex.endpoint = Some(endpoint.to_string());
+        for i in 0..workers {
+            let w = start_worker(endpoint, i)
+                .with_context(|| format!("starting local worker {i} on {endpoint}"))?;
+            ex.local.push(w);
+        }
+        Ok(ex)
+    }
+
+    /// Workers whose liveliness token is present.
+    pub fn live_workers(&self) -> usize {
+        self.gauges.live_workers.load(Ordering::Relaxed)
+    }
+
+    /// Waits until at least `n` workers are alive and their slot counts known, or
+    /// `timeout`; returns the live workers. Call it before reading
+    /// [`Executor::parallelism`] at the start of a distributed sweep.
+    pub fn wait_for_workers(&self, n: usize, timeout: Duration) -> usize {
+        let t0 = Instant::now();
+        loop {
+            let live = self.live_workers();
+            if (live >= n && self.parallelism() >= live) || t0.elapsed() >= timeout {
+                return live;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// The loopback endpoint of an embedded executor (a monitor can connect to it).
+    pub fn endpoint(&self) -> Option<&str> {
+        self.endpoint.as_deref()
+    }
+
+    /// The coordinator's session (e.g. to attach a monitor).
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// Publishes the driver's status (damping so far, flutter points) on
+    /// `keys::status` and in the monitor view.
+    pub fn publish_status(&self, status: SweepStatus) {
+        let _ = self.tx.send(Event::Status(status));
+    }
+
+    /// Like [`Executor::next_done`] but gives up after `timeout` (`Ok(None)`).
+    pub fn next_done_timeout(&mut self, timeout: Duration) -> anyhow::Result<Option<RunRecord>> {
+        if self.outstanding == 0 {
+            return Err(anyhow!("next_done called with no run outstanding"));
+        }
+        match self.done_rx.recv_timeout(timeout) {
+            Ok(r) => {
+                self.outstanding -= 1;
+                Ok(Some(r))
+            }
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+            Err(RecvTimeoutError::Disconnected) => {
+                Err(anyhow!("the coordinator thread has stopped"))
+            }
+        }
+    }
+
+    /// Stops serving: held claims are answered, leased runs cancelled, the token
+    /// withdrawn, local workers stopped.
+    pub fn shutdown(mut self) {
+        self.stop();
+    }
+
+    fn stop(&mut self) {
+        let _ = self.tx.send(Event::Shutdown);
+        if let Some(c) = self.core.take() {
+            let _ = c.join();
+        }
+        if let Some(t) = self.token.take() {
+            let _ = t.undeclare().wait();
+        }
+        for w in self.local.drain(..) {
+            w.stop();
+        }
+        self.declarations = None;
+    }
+}
+
+impl Drop for ZenohExecutor {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+impl Executor for ZenohExecutor {
+    fn submit(&mut self, job: JobTicket) -> anyhow::Result<()> {
+        flutter_proto::wire::validate_spec("spec", &job.spec)
+            .with_context(|| format!("job {} cannot be sent", job.job_id))?;
+        self.tx
+            .send(Event::Submit(job))
+            .map_err(|_| anyhow!("the coordinator thread has stopped"))?;
+        self.outstanding += 1;
+        Ok(())
+    }
+
+    fn next_done(&mut self) -> anyhow::Result<RunRecord> {
+        if self.outstanding == 0 {
+            return Err(anyhow!("next_done called with no run outstanding"));
+        }
+        let r = self
+            .done_rx
+            .recv()
+            .map_err(|_| anyhow!("the coordinator thread has stopped"))?;
+        self.outstanding -= 1;
+        Ok(r)
+    }
+
+    fn next_done_timeout(&mut self, timeout: Duration) -> anyhow::Result<Option<RunRecord>> {
+        ZenohExecutor::next_done_timeout(self, timeout)
+    }
+
+    fn parallelism(&self) -> usize {
+        self.gauges.parallelism.load(Ordering::Relaxed).max(1)
+    }
+
+    fn publish_status(&self, status: &SweepStatus) {
+        ZenohExecutor::publish_status(self, status.clone());
+    }
+}
+
+/// Fails, saying where it runs, if a coordinator of `sweep` is already on the bus.
+fn refuse_second_coordinator(session: &Session, sweep: &str) -> anyhow::Result<()> {
+    let wait = Duration::from_secs(2);
+    let replies = session
+        .liveliness()
+        .get(keys::coord_token(sweep))
+        .timeout(wait)
+        .wait()
+        .map_err(zenoh_error)?;
+    let mut held = false;
+    while let Ok(r) = replies.recv() {
+        held |= r.result().is_ok();
+    }
+    if !held {
+        return Ok(());
+    }
+    let mut who = "a session that does not say where it is".to_string();
+    if let Ok(replies) = session.get(keys::coordinator(sweep)).timeout(wait).wait() {
+        while let Ok(r) = replies.recv() {
+            let Ok(s) = r.result() else { continue };
+            if let Ok(i) = codec::decode_coordinator_info(&s.payload().to_bytes()) {
+                let on = if i.locators.is_empty() {
+                    "a client session".to_string()
+                } else {
+                    format!("listening on {}", i.locators.join(", "))
+                };
+                who = format!(
+                    "process {} on host {} ({on}; zenoh id {})",
+                    i.pid, i.host, i.zid
+                );
+                break;
+            }
+        }
+    }
+    Err(anyhow!(
+        "sweep {sweep} already has a coordinator on this bus: {who}. Two coordinators of \
+         one sweep would split its runs; stop that one first (its journal resumes here)"
+    ))
+}
+
+/// A worker running in this process, owned by an embedded [`ZenohExecutor`] (the
+/// binary starts them: this crate does not depend on the worker crate).
+pub trait LocalWorker: Send + std::fmt::Debug {
+    /// Stops it: its runs end and its liveliness token goes.
+    fn stop(self: Box<Self>);
+}
+
+/// Starts local worker `i` on a session connected to the loopback endpoint (first
+/// argument) of [`ZenohExecutor::embedded`].
+pub type StartLocalWorker<'a> = dyn FnMut(&str, usize) -> anyhow::Result<Box<dyn LocalWorker>> + 'a;

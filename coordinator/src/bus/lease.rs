@@ -1,0 +1,1047 @@
+//! The lease state machine: the queue, the lease table, the held claims and the
+//! workers, in one [`Core`] that is fed [`Event`]s and answers through a [`Bus`]. It
+//! holds no Zenoh type: the executor (`executor.rs`) decodes what arrives and forwards
+//! it, and implements [`Bus`] over its queries and publishers, so the core can be
+//! driven without a session.
+//!
+//! A job is leased in one place, [`Core::dispatch`]: it pairs the oldest held claim of
+//! a live worker with a queued job ([`pick_queued`]), draws the lease's secret and
+//! makes the `Lease`. [`Core::claim`] only holds the claim and calls it.
+
+use super::steady::{SteadyStats, SteadyStore};
+use super::BusOptions;
+use crate::exec::{JobTicket, RunOutcome, RunRecord};
+use flutter_proto::codec;
+use flutter_proto::complaints::Complaints;
+use flutter_proto::wire::{
+    Claim, ClaimReply, ErrorCode, FinishedView, Job, LeaseSecret, Message, MonitorView, ResultAck,
+    RunResult, RunView, SampleBatch, SteadyAck, SteadyRequest, SteadyUpload, SweepStatus,
+    Unrecorded, Verdict, WorkerView,
+};
+use flutter_proto::AeroModel;
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// What the core is fed, in arrival order. `R` is a request awaiting its answer (a
+/// Zenoh query in the executor); a frame is the message's bytes as received, to check
+/// its seal.
+pub(super) enum Event<R> {
+    /// A job from the driver.
+    Submit(JobTicket),
+    /// A worker's claim (long-polled: answered when a job is leased or its wait ends).
+    Claim(R, Claim),
+    /// Job, attempt, the message and its frame (to check the seal).
+    Stream(u64, u32, Message, Vec<u8>),
+    /// A final result (the answer is the acknowledgement) and its frame.
+    Result(R, RunResult, Vec<u8>),
+    /// A monitor's request for a running job's samples so far.
+    History(R, u64),
+    /// A worker's liveliness token appeared (true) or went (false).
+    Worker(String, bool),
+    /// A worker's slot count, from its status.
+    Slots(String, u32),
+    /// The driver's status, to publish.
+    Status(SweepStatus),
+    /// A request for a steady flow and its frame.
+    SteadyRequest(R, SteadyRequest, Vec<u8>),
+    /// A steady flow computed under a lease and its frame.
+    SteadyUpload(R, Box<SteadyUpload>, Vec<u8>),
+    /// Stop: answer the held claims, cancel the leases, publish the last view.
+    Shutdown,
+}
+
+impl<R> std::fmt::Debug for Event<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Event")
+    }
+}
+
+/// What the core asks of the bus: answers to requests and its publications. The
+/// executor implements it over Zenoh; nothing here waits for the network.
+pub(super) trait Bus {
+    /// A request awaiting its answer.
+    type Request;
+    /// Answers `to` with `m`.
+    fn reply(&self, to: &Self::Request, m: &Message);
+    /// Answers `to` with an error.
+    fn reply_error(&self, to: &Self::Request, code: ErrorCode, message: String);
+    /// Publishes the monitors' view (a monitor may miss one; the sweep never waits).
+    fn publish_view(&self, view: MonitorView);
+    /// Publishes the driver's status.
+    fn publish_status(&self, status: &SweepStatus);
+    /// Publishes a cancel, already sealed with its lease's secret.
+    fn publish_cancel(&self, sealed: Vec<u8>);
+    /// Asks `worker` for its slot count, off the core thread; the answer comes back as
+    /// [`Event::Slots`].
+    fn ask_slots(&self, worker: &str);
+}
+
+/// One attempt of a job, held by one worker.
+struct Lease {
+    attempt: u32,
+    worker: String,
+    /// Seals every message of this lease.
+    secret: LeaseSecret,
+    since: Instant,
+    last_heard: Instant,
+    next_seq: u32,
+    pending: BTreeMap<u32, SampleBatch>,
+    record: RunRecord,
+    step: u64,
+    total_steps: u64,
+    latest_q: Vec<f64>,
+    /// First time a result arrived whose batches were not all in.
+    incomplete_since: Option<Instant>,
+}
+
+/// Where a job stands.
+enum JobState {
+    Queued,
+    /// Lost to the infrastructure; back in the queue at `at`.
+    Backoff {
+        at: Instant,
+    },
+    Leased(Box<Lease>),
+    Done {
+        attempt: u32,
+        secret: LeaseSecret,
+    },
+}
+
+/// A submitted job and its history of attempts.
+struct JobEntry {
+    ticket: JobTicket,
+    /// Last attempt number handed out.
+    attempt: u32,
+    /// Attempts lost to the infrastructure (worker gone, stalled, samples lost).
+    lost: u32,
+    last_loss: String,
+    state: JobState,
+}
+
+/// A claim waiting for a job (or for the end of its wait).
+struct HeldClaim<R> {
+    query: R,
+    claim: Claim,
+    reply_by: Instant,
+}
+
+/// What the core knows of a worker.
+#[derive(Default)]
+struct WorkerInfo {
+    alive: bool,
+    slots: u32,
+    finished: u64,
+}
+
+/// What the core shares with the executor's handle, read from other threads.
+#[derive(Debug, Clone)]
+pub(super) struct Gauges {
+    /// The runs the sweep may have in flight (fixed, or the live workers' slots).
+    pub parallelism: Arc<AtomicUsize>,
+    /// Workers whose liveliness token is present.
+    pub live_workers: Arc<AtomicUsize>,
+    /// The steady-flow counters so far.
+    pub steady_stats: Arc<Mutex<SteadyStats>>,
+}
+
+/// The lease state machine of one sweep; see the module documentation. It runs on one
+/// thread ([`Core::run`]), so its state needs no lock.
+pub(super) struct Core<B: Bus> {
+    opts: BusOptions,
+    bus: B,
+    case_hash: u64,
+    done_tx: Sender<RunRecord>,
+    gauges: Gauges,
+    jobs: HashMap<u64, JobEntry>,
+    queue: VecDeque<u64>,
+    claims: VecDeque<HeldClaim<B::Request>>,
+    workers: BTreeMap<String, WorkerInfo>,
+    finished: VecDeque<FinishedView>,
+    finished_total: u64,
+    status: Option<SweepStatus>,
+    last_view: Instant,
+    steady: SteadyStore,
+    /// Refused messages (undecodable, badly sealed, of no lease), rate-limited.
+    complaints: Arc<Complaints>,
+}
+
+/// Which queued job to lease next: the first whose run will not wait for a steady flow
+/// another worker is computing. `queued` holds, per queue position, the Mach number
+/// bits of a TSD job (None: a job without a steady flow); `preparing` the Mach number
+/// bits whose flow another worker computes (or soon will). Two workers starting
+/// together thus compute two flows instead of one waiting for the other's. If every
+/// queued job would wait, the first (its worker then waits as before); None if the
+/// queue is empty. Results do not depend on the order jobs are leased in (the searches
+/// are order-independent).
+pub(super) fn pick_queued(queued: &[Option<u64>], preparing: &HashSet<u64>) -> Option<usize> {
+    if queued.is_empty() {
+        return None;
+    }
+    Some(
+        queued
+            .iter()
+            .position(|m| m.is_none_or(|m| !preparing.contains(&m)))
+            .unwrap_or(0),
+    )
+}
+
+impl<B: Bus> Core<B> {
+    /// The core of sweep `opts.sweep` serving the case of hash `case_hash`: finished
+    /// runs go to `done_tx`, refused messages are counted in `complaints`.
+    pub(super) fn new(
+        opts: BusOptions,
+        bus: B,
+        case_hash: u64,
+        steady: SteadyStore,
+        done_tx: Sender<RunRecord>,
+        complaints: Arc<Complaints>,
+    ) -> Core<B> {
+        let gauges = Gauges {
+            parallelism: Arc::new(AtomicUsize::new(opts.parallelism.unwrap_or(1).max(1))),
+            live_workers: Arc::new(AtomicUsize::new(0)),
+            steady_stats: Arc::new(Mutex::new(steady.stats)),
+        };
+        Core {
+            opts,
+            bus,
+            case_hash,
+            done_tx,
+            gauges,
+            jobs: HashMap::new(),
+            queue: VecDeque::new(),
+            claims: VecDeque::new(),
+            workers: BTreeMap::new(),
+            finished: VecDeque::new(),
+            finished_total: 0,
+            status: None,
+            last_view: Instant::now(),
+            steady,
+            complaints,
+        }
+    }
+
+    /// The counters the executor's handle reads.
+    pub(super) fn gauges(&self) -> Gauges {
+        self.gauges.clone()
+    }
+
+    /// Handles the events of `rx` until [`Event::Shutdown`] (or until every sender is
+    /// gone), doing the periodic work (claims whose wait ends, backoffs, stalls, the
+    /// view) at least every 50 ms; then shuts down.
+    pub(super) fn run(mut self, rx: Receiver<Event<B::Request>>) {
+        let tick = Duration::from_millis(50);
+        loop {
+            match rx.recv_timeout(tick) {
+                Ok(Event::Shutdown) | Err(RecvTimeoutError::Disconnected) => break,
+                Ok(ev) => self.handle(ev),
+                Err(RecvTimeoutError::Timeout) => {}
+            }
+            // Drain what is already there before the periodic work.
+            while let Ok(ev) = rx.try_recv() {
+                if matches!(ev, Event::Shutdown) {
+                    return self.shutdown();
+                }
+                self.handle(ev);
+            }
+            self.periodic();
+        }
+        self.shutdown();
+    }
+
+    fn shutdown(mut self) {
+        tracing::info!("sweep {}: {}", self.opts.sweep, self.steady.stats);
+        for h in self.claims.drain(..) {
+            self.bus
+                .reply(&h.query, &Message::ClaimReply(ClaimReply::NoJob));
+        }
+        for (id, j) in &self.jobs {
+            if let JobState::Leased(l) = &j.state {
+                self.cancel(
+                    *id,
+                    l.attempt,
+                    &l.secret,
+                    "the coordinator is shutting down",
+                );
+            }
+        }
+        // The last view, so that a monitor's final picture counts every run the sweep
+        // finished (the periodic one may predate the last results by an interval).
+        self.publish_view(Instant::now());
+    }
+
+    fn handle(&mut self, ev: Event<B::Request>) {
+        match ev {
+            Event::Submit(t) => self.submit(t),
+            Event::Claim(q, c) => self.claim(q, c),
+            Event::Stream(job, attempt, m, frame) => self.stream(job, attempt, m, &frame),
+            Event::Result(q, r, frame) => self.result(q, r, &frame),
+            Event::History(q, job) => self.history(q, job),
+            Event::Worker(id, alive) => self.worker(id, alive),
+            Event::Slots(id, slots) => {
+                self.workers.entry(id).or_default().slots = slots;
+                self.update_parallelism();
+            }
+            Event::Status(s) => {
+                self.bus.publish_status(&s);
+                self.status = Some(s);
+                // The view with it: the status reflects the results recorded so far,
+                // and the view's counts should not lag behind it.
+                self.publish_view(Instant::now());
+            }
+            Event::SteadyRequest(q, r, frame) => self.steady_request(q, r, &frame),
+            Event::SteadyUpload(q, u, frame) => {
+                if let Err(why) = self.check_lease(&u.worker, u.job_id, u.attempt, &frame) {
+                    self.complaints.warn("unsealed steady uploads", || {
+                        format!("refusing a steady upload of M {}: {why}", u.flow.mach)
+                    });
+                    return self.bus.reply_error(&q, ErrorCode::BadRequest, why);
+                }
+                let verdict = self.steady.upload(&u);
+                self.bus.reply(
+                    &q,
+                    &Message::SteadyAck(SteadyAck {
+                        case_hash: u.flow.case_hash,
+                        mach: u.flow.mach,
+                        verdict,
+                    }),
+                );
+                self.publish_steady_stats();
+            }
+            Event::Shutdown => {}
+        }
+    }
+
+    fn publish_steady_stats(&self) {
+        if let Ok(mut s) = self.gauges.steady_stats.lock() {
+            *s = self.steady.stats;
+        }
+    }
+
+    /// Whether `frame` is sealed by the lease (job, attempt) held by `worker`; why not.
+    fn check_lease(
+        &self,
+        worker: &str,
+        job: u64,
+        attempt: u32,
+        frame: &[u8],
+    ) -> Result<(), String> {
+        let secret = match self.jobs.get(&job).map(|j| &j.state) {
+            Some(JobState::Leased(l)) if l.attempt == attempt && l.worker == worker => &l.secret,
+            _ => {
+                return Err(format!(
+                    "{worker} holds no lease of job {job} attempt {attempt}"
+                ))
+            }
+        };
+        if codec::verify_seal(frame, secret) {
+            Ok(())
+        } else {
+            Err(format!(
+                "not sealed by the holder of job {job} attempt {attempt}"
+            ))
+        }
+    }
+
+    fn steady_request(&mut self, q: B::Request, r: SteadyRequest, frame: &[u8]) {
+        if let Err(why) = self.check_lease(&r.worker, r.job_id, r.attempt, frame) {
+            self.complaints.warn("unsealed steady requests", || {
+                format!("refusing a steady request of M {}: {why}", r.mach)
+            });
+            return self.bus.reply_error(&q, ErrorCode::BadRequest, why);
+        }
+        // A worker asking (and waiting) for a steady flow is busy with its lease.
+        let now = Instant::now();
+        if let Some(l) = self.lease_mut(r.job_id, r.attempt) {
+            l.last_heard = now;
+        }
+        match self.steady.request(&r.worker, r.case_hash, r.mach, now) {
+            Ok(m) => self.bus.reply(&q, &Message::SteadyReply(m)),
+            Err(e) => self.bus.reply_error(&q, ErrorCode::NotFound, e),
+        }
+        self.publish_steady_stats();
+    }
+
+    fn update_parallelism(&self) {
+        let live = self.workers.values().filter(|w| w.alive).count();
+        self.gauges.live_workers.store(live, Ordering::Relaxed);
+        let n = match self.opts.parallelism {
+            Some(n) => n,
+            None => self
+                .workers
+                .values()
+                .filter(|w| w.alive)
+                .map(|w| w.slots.max(1) as usize)
+                .sum(),
+        };
+        self.gauges.parallelism.store(n.max(1), Ordering::Relaxed);
+    }
+
+    fn submit(&mut self, t: JobTicket) {
+        let id = t.job_id;
+        if let Some(j) = self.jobs.get(&id) {
+            if !matches!(j.state, JobState::Done { .. }) {
+                tracing::warn!("job {id} submitted twice; ignoring the second");
+                return;
+            }
+        }
+        self.jobs.insert(
+            id,
+            JobEntry {
+                ticket: t,
+                attempt: 0,
+                lost: 0,
+                last_loss: String::new(),
+                state: JobState::Queued,
+            },
+        );
+        self.queue.push_back(id);
+        self.dispatch();
+    }
+
+    /// Holds a worker's claim until a job is leased to it or its wait (less
+    /// `claim_margin`) ends, then calls [`Core::dispatch`]; it makes no lease itself.
+    fn claim(&mut self, q: B::Request, c: Claim) {
+        // A claim of a worker whose token has not been seen is held, not served: the
+        // token may arrive just after the first claim (zenoh #588); if it does not
+        // within the claim's wait, the answer is NoJob.
+        match self.workers.get_mut(&c.worker) {
+            Some(w) if !w.alive => {
+                self.bus.reply(&q, &Message::ClaimReply(ClaimReply::NoJob));
+                return;
+            }
+            Some(w) if w.slots != c.slots => {
+                w.slots = c.slots;
+                self.update_parallelism();
+            }
+            _ => {}
+        }
+        let wait = Duration::from_millis(c.wait_ms as u64).saturating_sub(self.opts.claim_margin);
+        self.claims.push_back(HeldClaim {
+            query: q,
+            claim: c,
+            reply_by: Instant::now() + wait,
+        });
+        self.dispatch();
+    }
+
+    /// The queue position of the job to lease to `worker` ([`pick_queued`]): the Mach
+    /// numbers (bits) of TSD jobs leased to other workers whose steady flow is not
+    /// ready yet are the ones being prepared elsewhere.
+    fn pick_for(&self, worker: &str) -> Option<usize> {
+        let tsd_mach = |spec: &flutter_proto::RunSpec| {
+            (spec.aero == AeroModel::Tsd).then_some(spec.mach.to_bits())
+        };
+        let preparing: HashSet<u64> = self
+            .jobs
+            .values()
+            .filter(|j| matches!(&j.state, JobState::Leased(l) if l.worker != worker))
+            .filter_map(|j| tsd_mach(&j.ticket.spec))
+            .filter(|&m| !self.steady.is_ready(self.case_hash, f64::from_bits(m)))
+            .collect();
+        let queued: Vec<Option<u64>> = self
+            .queue
+            .iter()
+            .map(|id| self.jobs.get(id).and_then(|j| tsd_mach(&j.ticket.spec)))
+            .collect();
+        pick_queued(&queued, &preparing)
+    }
+
+    /// Leases queued jobs to held claims, oldest claim of a live worker first: the one
+    /// place a lease is made. For each pair it draws the lease's secret, counts the
+    /// attempt, stores the `Lease` in the job's entry and answers the claim with the
+    /// `Job` (the secret travels only in that answer). Called whenever a claim or a job
+    /// may have become servable: a submit, a claim, a worker's token, a revoke, a
+    /// backoff's end.
+    fn dispatch(&mut self) {
+        while !self.queue.is_empty() {
+            // The oldest claim of a worker whose token is present.
+            let Some(h) = self
+                .claims
+                .iter()
+                .position(|h| self.workers.get(&h.claim.worker).is_some_and(|w| w.alive))
+                .and_then(|i| self.claims.remove(i))
+            else {
+                return;
+            };
+            let Some(id) = self
+                .pick_for(&h.claim.worker)
+                .and_then(|i| self.queue.remove(i))
+            else {
+                return;
+            };
+            let Some(j) = self.jobs.get_mut(&id) else {
+                continue;
+            };
+            if !matches!(j.state, JobState::Queued) {
+                continue;
+            }
+            let secret = match LeaseSecret::random() {
+                Ok(s) => s,
+                Err(e) => {
+                    // Without a secret there is no lease; the claim gets no job.
+                    tracing::error!("job {id}: {e}");
+                    self.queue.push_front(id);
+                    self.bus
+                        .reply(&h.query, &Message::ClaimReply(ClaimReply::NoJob));
+                    return;
+                }
+            };
+            j.attempt += 1;
+            let now = Instant::now();
+            let job = Job {
+                sweep: self.opts.sweep.clone(),
+                job_id: id,
+                attempt: j.attempt,
+                case_hash: self.case_hash,
+                spec: j.ticket.spec.clone(),
+                lease: secret.clone(),
+            };
+            tracing::info!(
+                "job {id} attempt {} leased to {}",
+                j.attempt,
+                h.claim.worker
+            );
+            j.state = JobState::Leased(Box::new(Lease {
+                attempt: j.attempt,
+                worker: h.claim.worker.clone(),
+                secret,
+                since: now,
+                last_heard: now,
+                next_seq: 0,
+                pending: BTreeMap::new(),
+                record: RunRecord::new(id, j.ticket.spec.clone(), h.claim.worker.clone()),
+                step: 0,
+                total_steps: j.ticket.spec.steps,
+                latest_q: j.ticket.spec.initial_q.clone(),
+                incomplete_since: None,
+            }));
+            self.bus
+                .reply(&h.query, &Message::ClaimReply(ClaimReply::Job(job)));
+        }
+    }
+
+    fn lease_mut(&mut self, job: u64, attempt: u32) -> Option<&mut Lease> {
+        match &mut self.jobs.get_mut(&job)?.state {
+            JobState::Leased(l) if l.attempt == attempt => Some(l),
+            _ => None,
+        }
+    }
+
+    fn stream(&mut self, job: u64, attempt: u32, m: Message, frame: &[u8]) {
+        let complaints = self.complaints.clone();
+        let Some(l) = self.lease_mut(job, attempt) else {
+            tracing::debug!(
+                "dropping a {} of stale job {job} attempt {attempt}",
+                m.kind_name()
+            );
+            return;
+        };
+        if !codec::verify_seal(frame, &l.secret) {
+            complaints.warn("unsealed stream messages", || {
+                format!(
+                    "dropping a {} on the stream of job {job} attempt {attempt}: not sealed by its lease holder",
+                    m.kind_name()
+                )
+            });
+            return;
+        }
+        l.last_heard = Instant::now();
+        match m {
+            Message::Progress(p) => {
+                l.step = l.step.max(p.step);
+                l.total_steps = p.total_steps;
+            }
+            Message::SampleBatch(b) => {
+                if b.job_id != job || b.attempt != attempt {
+                    tracing::warn!(
+                        "batch for {}/{} on the stream of {job}/{attempt}",
+                        b.job_id,
+                        b.attempt
+                    );
+                    return;
+                }
+                if b.seq < l.next_seq || l.pending.contains_key(&b.seq) {
+                    tracing::debug!("duplicate batch {} of job {job}", b.seq);
+                    return;
+                }
+                if b.modes as usize != l.record.spec.initial_q.len() {
+                    tracing::warn!("batch of job {job} has {} modes", b.modes);
+                    return;
+                }
+                l.pending.insert(b.seq, b);
+                while let Some(b) = l.pending.remove(&l.next_seq) {
+                    l.next_seq += 1;
+                    append(&mut l.record, &b);
+                    if let Some(&s) = b.step.last() {
+                        l.step = l.step.max(s);
+                        l.latest_q = b.modal(b.len() - 1).0.to_vec();
+                    }
+                }
+            }
+            other => tracing::warn!("unexpected {} on a run stream", other.kind_name()),
+        }
+    }
+
+    fn result(&mut self, q: B::Request, r: RunResult, frame: &[u8]) {
+        let ack = |verdict| {
+            Message::ResultAck(ResultAck {
+                job_id: r.job_id,
+                attempt: r.attempt,
+                verdict,
+            })
+        };
+        let Some(j) = self.jobs.get_mut(&r.job_id) else {
+            return self.bus.reply(&q, &ack(Verdict::Stale));
+        };
+        let l = match &mut j.state {
+            JobState::Done { attempt, secret } => {
+                let v = if *attempt == r.attempt && codec::verify_seal(frame, secret) {
+                    Verdict::Accepted
+                } else {
+                    Verdict::Stale
+                };
+                return self.bus.reply(&q, &ack(v));
+            }
+            JobState::Leased(l) if l.attempt == r.attempt => l,
+            _ => return self.bus.reply(&q, &ack(Verdict::Stale)),
+        };
+        if !codec::verify_seal(frame, &l.secret) || r.worker != l.worker {
+            let (job, attempt) = (r.job_id, r.attempt);
+            self.complaints.warn("unsealed results", || {
+                format!("refusing a result of job {job} attempt {attempt}: not sealed by its lease holder")
+            });
+            return self.bus.reply_error(
+                &q,
+                ErrorCode::BadRequest,
+                format!("job {job} attempt {attempt}: not sealed by the lease holder"),
+            );
+        }
+        l.last_heard = Instant::now();
+        if l.next_seq < r.batches {
+            let since = *l.incomplete_since.get_or_insert_with(Instant::now);
+            if since.elapsed() < self.opts.incomplete_grace {
+                return self.bus.reply(
+                    &q,
+                    &ack(Verdict::Incomplete {
+                        received: l.next_seq,
+                    }),
+                );
+            }
+            let why = format!("{} of {} batches arrived", l.next_seq, r.batches);
+            self.bus.reply(&q, &ack(Verdict::Stale));
+            return self.revoke(r.job_id, &why);
+        }
+        if l.next_seq > r.batches || l.record.len() as u64 != r.samples {
+            let why = format!(
+                "result claims {} samples in {} batches, {} in {} arrived",
+                r.samples,
+                r.batches,
+                l.record.len(),
+                l.next_seq
+            );
+            self.bus.reply(&q, &ack(Verdict::Stale));
+            return self.revoke(r.job_id, &why);
+        }
+        let outcome = match r.ending.into_outcome() {
+            Ok(outcome) => outcome,
+            Err(Unrecorded::Cancelled { step }) => {
+                // We did not ask (a cancelled lease is revoked first): the worker stopped.
+                self.bus.reply(&q, &ack(Verdict::Stale));
+                return self.revoke(r.job_id, &format!("the worker cancelled it at step {step}"));
+            }
+            Err(Unrecorded::Lost { step, reason }) => {
+                self.bus.reply(&q, &ack(Verdict::Stale));
+                let at = step.map(|s| format!(" at step {s}")).unwrap_or_default();
+                return self.revoke(r.job_id, &format!("lost on the worker{at}: {reason}"));
+            }
+        };
+        self.bus.reply(&q, &ack(Verdict::Accepted));
+        let (worker, mach) = (r.worker.clone(), j.ticket.spec.mach);
+        self.steady.release(&worker, self.case_hash, mach);
+        self.publish_steady_stats();
+        let Some(j) = self.jobs.get_mut(&r.job_id) else {
+            return;
+        };
+        let JobState::Leased(l) = std::mem::replace(&mut j.state, JobState::Queued) else {
+            return;
+        };
+        j.state = JobState::Done {
+            attempt: r.attempt,
+            secret: l.secret.clone(),
+        };
+        let mut record = l.record;
+        record.outcome = outcome;
+        self.finish(record);
+    }
+
+    fn finish(&mut self, record: RunRecord) {
+        let outcome = match &record.outcome {
+            RunOutcome::Completed => "completed".to_string(),
+            RunOutcome::Diverged { step, reason } => format!("diverged at step {step}: {reason}"),
+            RunOutcome::Failed {
+                step: Some(s),
+                reason,
+            } => format!("failed at step {s}: {reason}"),
+            RunOutcome::Failed { step: None, reason } => format!("failed: {reason}"),
+            RunOutcome::FlowFailed { step, cause, .. } => {
+                format!("flow solution failed at step {step} (numerical, not flutter): {cause}")
+            }
+        };
+        tracing::info!("job {} by {}: {outcome}", record.job_id, record.worker);
+        if let Some(w) = self.workers.get_mut(&record.worker) {
+            w.finished += 1;
+        }
+        self.finished.push_back(FinishedView {
+            job_id: record.job_id,
+            worker: record.worker.clone(),
+            mach: record.spec.mach,
+            q_pa: record.spec.q_pa,
+            samples: record.len() as u64,
+            outcome: outcome.chars().take(500).collect(),
+        });
+        while self.finished.len() > self.opts.finished_in_view {
+            self.finished.pop_front();
+        }
+        self.finished_total += 1;
+        let _ = self.done_tx.send(record);
+    }
+
+    /// Tells the holder of lease (job, attempt) to stop, sealed with the lease's
+    /// secret: no one else can make a cancel a worker obeys.
+    fn cancel(&self, job: u64, attempt: u32, secret: &LeaseSecret, reason: &str) {
+        let m = Message::Cancel(flutter_proto::wire::Cancel {
+            job_id: job,
+            attempt: Some(attempt),
+            reason: reason.to_string(),
+        });
+        match codec::encode_sealed(&m, secret) {
+            Ok(b) => self.bus.publish_cancel(b),
+            Err(e) => tracing::error!("cannot encode the cancel of job {job}: {e}"),
+        }
+    }
+
+    /// Takes the lease away (cancelling it) and re-queues the job: at once after its
+    /// first loss, then after a delay that doubles with every further loss, up to
+    /// `retry_backoff_max`. A loss never ends the run.
+    fn revoke(&mut self, job: u64, why: &str) {
+        let Some(j) = self.jobs.get_mut(&job) else {
+            return;
+        };
+        let JobState::Leased(l) = std::mem::replace(&mut j.state, JobState::Queued) else {
+            return;
+        };
+        j.lost += 1;
+        j.last_loss = format!("attempt {} on {}: {why}", l.attempt, l.worker);
+        let delay = retry_delay(j.lost, self.opts.retry_backoff, self.opts.retry_backoff_max);
+        if delay.is_zero() {
+            tracing::warn!("job {job}: {}; re-queued", j.last_loss);
+            self.queue.push_front(job);
+        } else {
+            tracing::warn!(
+                "job {job}: {}; lost {} times, retrying in {:.1} s",
+                j.last_loss,
+                j.lost,
+                delay.as_secs_f64()
+            );
+            j.state = JobState::Backoff {
+                at: Instant::now() + delay,
+            };
+        }
+        self.cancel(job, l.attempt, &l.secret, why);
+        self.dispatch();
+    }
+
+    fn worker(&mut self, id: String, alive: bool) {
+        let w = self.workers.entry(id.clone()).or_default();
+        w.alive = alive;
+        if alive {
+            // Claims it made before its token was seen can be served now.
+            self.dispatch();
+            // Ask it for its slot count.
+            self.bus.ask_slots(&id);
+        } else {
+            tracing::warn!("worker {id} is gone");
+            self.claims.retain(|h| h.claim.worker != id);
+            self.steady.worker_gone(&id);
+            self.publish_steady_stats();
+            let lost: Vec<u64> = self
+                .jobs
+                .iter()
+                .filter(|(_, j)| matches!(&j.state, JobState::Leased(l) if l.worker == id))
+                .map(|(k, _)| *k)
+                .collect();
+            for job in lost {
+                self.revoke(job, "its worker's liveliness token went away");
+            }
+        }
+        self.update_parallelism();
+    }
+
+    fn history(&self, q: B::Request, job: u64) {
+        let Some(JobState::Leased(l)) = self.jobs.get(&job).map(|j| &j.state) else {
+            return self.bus.reply_error(
+                &q,
+                ErrorCode::NotFound,
+                format!("job {job} is not running"),
+            );
+        };
+        let r = &l.record;
+        let modes = r.spec.initial_q.len();
+        let chunk = flutter_proto::wire::limits::MAX_BATCH_SAMPLES / 2;
+        for (seq, start) in (0..r.len()).step_by(chunk).enumerate() {
+            let mut b = SampleBatch::new(job, l.attempt, seq as u32, modes);
+            for i in start..(start + chunk).min(r.len()) {
+                b.push(
+                    r.step[i],
+                    r.t_s[i],
+                    &r.q[i],
+                    &r.qdot[i],
+                    &r.force[i],
+                    r.lift_n[i],
+                    r.moment_n_m[i],
+                );
+            }
+            self.bus.reply(&q, &Message::SampleBatch(b));
+        }
+    }
+
+    fn periodic(&mut self) {
+        let now = Instant::now();
+        // Answer claims whose wait is over.
+        while self.claims.front().is_some_and(|h| h.reply_by <= now) {
+            let h = self.claims.pop_front().unwrap();
+            self.bus
+                .reply(&h.query, &Message::ClaimReply(ClaimReply::NoJob));
+        }
+        // Jobs whose backoff is over go back to the front of the queue.
+        let due: Vec<u64> = self
+            .jobs
+            .iter()
+            .filter(|(_, j)| matches!(j.state, JobState::Backoff { at } if at <= now))
+            .map(|(k, _)| *k)
+            .collect();
+        if !due.is_empty() {
+            for id in due {
+                if let Some(j) = self.jobs.get_mut(&id) {
+                    j.state = JobState::Queued;
+                    self.queue.push_front(id);
+                }
+            }
+            self.dispatch();
+        }
+        let stalled: Vec<u64> = self
+            .jobs
+            .iter()
+            .filter(|(_, j)| {
+                matches!(&j.state, JobState::Leased(l) if now.duration_since(l.last_heard) > self.opts.stall_timeout)
+            })
+            .map(|(k, _)| *k)
+            .collect();
+        for job in stalled {
+            let why = format!("no message for {:?}", self.opts.stall_timeout);
+            self.revoke(job, &why);
+        }
+        if now.duration_since(self.last_view) >= self.opts.view_interval {
+            self.publish_view(now);
+        }
+    }
+
+    /// Publishes the monitors' view of the queue now ([`Bus::publish_view`]).
+    fn publish_view(&mut self, now: Instant) {
+        self.last_view = now;
+        let v = self.view(now);
+        self.bus.publish_view(v);
+    }
+
+    fn view(&self, now: Instant) -> MonitorView {
+        let mut runs: Vec<RunView> = self
+            .jobs
+            .iter()
+            .filter_map(|(id, j)| match &j.state {
+                JobState::Leased(l) => Some(RunView {
+                    job_id: *id,
+                    attempt: l.attempt,
+                    worker: l.worker.clone(),
+                    mach: j.ticket.spec.mach,
+                    q_pa: j.ticket.spec.q_pa,
+                    step: l.step,
+                    total_steps: l.total_steps,
+                    latest_q: l.latest_q.clone(),
+                    age_s: now.duration_since(l.since).as_secs_f64(),
+                }),
+                _ => None,
+            })
+            .collect();
+        runs.sort_by_key(|r| r.job_id);
+        MonitorView {
+            sweep: self.opts.sweep.clone(),
+            queued: self.queue.len() as u32,
+            workers: self
+                .workers
+                .iter()
+                .map(|(id, w)| WorkerView {
+                    worker: id.clone(),
+                    slots: w.slots,
+                    alive: w.alive,
+                    finished: w.finished,
+                })
+                .collect(),
+            runs,
+            finished: self.finished.iter().cloned().collect(),
+            finished_total: self.finished_total,
+            status: self.status.clone(),
+        }
+    }
+}
+
+/// The delay before re-queueing a job lost `lost` times: none after the first loss,
+/// then `base`, 2 `base`, 4 `base`, ... up to `max`.
+fn retry_delay(lost: u32, base: Duration, max: Duration) -> Duration {
+    if lost <= 1 {
+        return Duration::ZERO;
+    }
+    let doublings = (lost - 2).min(20);
+    base.saturating_mul(1u32 << doublings).min(max)
+}
+
+fn append(r: &mut RunRecord, b: &SampleBatch) {
+    for i in 0..b.len() {
+        let (q, qdot, f) = b.modal(i);
+        r.step.push(b.step[i]);
+        r.t_s.push(b.t_s[i]);
+        r.q.push(q.to_vec());
+        r.qdot.push(qdot.to_vec());
+        r.force.push(f.to_vec());
+        r.lift_n.push(b.lift_n[i]);
+        r.moment_n_m.push(b.moment_n_m[i]);
+    }
+}
+
+/// The core driven without a session: a bus that records what the core says.
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flutter_proto::wire::Ending;
+    use flutter_proto::RunSpec;
+
+    /// Requests are numbers; answers, errors and cancels are recorded.
+    #[derive(Default)]
+    struct Recorder {
+        replies: Mutex<Vec<(u32, Message)>>,
+        errors: Mutex<Vec<(u32, ErrorCode)>>,
+        cancels: Mutex<usize>,
+    }
+
+    impl Bus for Arc<Recorder> {
+        type Request = u32;
+        fn reply(&self, to: &u32, m: &Message) {
+            self.replies.lock().unwrap().push((*to, m.clone()));
+        }
+        fn reply_error(&self, to: &u32, code: ErrorCode, _message: String) {
+            self.errors.lock().unwrap().push((*to, code));
+        }
+        fn publish_view(&self, _view: MonitorView) {}
+        fn publish_status(&self, _status: &SweepStatus) {}
+        fn publish_cancel(&self, _sealed: Vec<u8>) {
+            *self.cancels.lock().unwrap() += 1;
+        }
+        fn ask_slots(&self, _worker: &str) {}
+    }
+
+    fn spec() -> RunSpec {
+        RunSpec {
+            mach: 0.5,
+            q_pa: 7000.0,
+            velocity_m_s: 136.98,
+            aero: AeroModel::Strip,
+            initial_q: vec![0.01, 0.0],
+            initial_qdot: vec![0.0; 2],
+            steps: 10,
+            dt_s: 1e-3,
+            sample_stride: 1,
+            early_stop: None,
+        }
+    }
+
+    fn claim(worker: &str) -> Claim {
+        Claim {
+            worker: worker.into(),
+            slot: 0,
+            slots: 1,
+            wait_ms: 60_000,
+        }
+    }
+
+    /// A claim is held until its worker's token is seen; then `dispatch` leases the job
+    /// and answers the claim with it. A result not sealed with that lease's secret is
+    /// refused and changes nothing; the sealed one finishes the run.
+    #[test]
+    fn a_lease_is_made_by_dispatch_once_the_worker_is_alive_and_only_its_seal_finishes_it() {
+        let bus = Arc::new(Recorder::default());
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        let steady = SteadyStore::open(
+            7,
+            None,
+            Duration::from_secs(60),
+            Duration::from_millis(10),
+            Box::new(|_| Ok(())),
+        );
+        let complaints = Arc::new(Complaints::new(Duration::from_secs(5)));
+        let mut core = Core::new(
+            BusOptions::new("t-core"),
+            bus.clone(),
+            7,
+            steady,
+            done_tx,
+            complaints.clone(),
+        );
+        core.handle(Event::Submit(JobTicket {
+            job_id: 3,
+            spec: spec(),
+        }));
+        core.handle(Event::Claim(1, claim("w")));
+        assert!(
+            bus.replies.lock().unwrap().is_empty(),
+            "a tokenless claim is held"
+        );
+        core.handle(Event::Worker("w".into(), true));
+        let job = match bus.replies.lock().unwrap().as_slice() {
+            [(1, Message::ClaimReply(ClaimReply::Job(j)))] => j.clone(),
+            other => panic!("claim 1 answered with {other:?}"),
+        };
+        assert_eq!((job.job_id, job.attempt, job.case_hash), (3, 1, 7));
+        let result = RunResult {
+            job_id: 3,
+            attempt: 1,
+            worker: "w".into(),
+            ending: Ending::Completed { steps: 0 },
+            samples: 0,
+            batches: 0,
+        };
+        let m = Message::RunResult(result.clone());
+        let forged = codec::encode_sealed(&m, &LeaseSecret::random().unwrap()).unwrap();
+        core.handle(Event::Result(2, result.clone(), forged));
+        assert_eq!(*bus.errors.lock().unwrap(), [(2, ErrorCode::BadRequest)]);
+        assert_eq!(complaints.total(), 1);
+        assert!(
+            done_rx.try_recv().is_err(),
+            "a forged result finishes nothing"
+        );
+        let sealed = codec::encode_sealed(&m, &job.lease).unwrap();
+        core.handle(Event::Result(4, result, sealed));
+        match bus.replies.lock().unwrap().last() {
+            Some((4, Message::ResultAck(a))) => assert_eq!(a.verdict, Verdict::Accepted),
+            other => panic!("result 4 answered with {other:?}"),
+        }
+        let r = done_rx
+            .try_recv()
+            .expect("the sealed result finishes the run");
+        assert_eq!((r.job_id, r.worker.as_str()), (3, "w"));
+        assert_eq!(r.outcome, RunOutcome::Completed);
+        assert_eq!(*bus.cancels.lock().unwrap(), 0);
+    }
+}
