@@ -10,7 +10,7 @@
 use crate::args::{BusArgs, HttpArgs};
 use anyhow::{bail, Context, Result};
 use flutter_coordinator::bus::monitor::{run_monitor, MonitorOptions};
-use flutter_coordinator::bus::{BusOptions, LocalWorker, ZenohExecutor};
+use flutter_coordinator::bus::{BusOptions, StopWorker, ZenohExecutor};
 use flutter_coordinator::dashboard::{Dashboard, DashboardOptions};
 use flutter_coordinator::exec::Executor;
 use flutter_proto::Case;
@@ -25,23 +25,14 @@ use zenoh::Wait;
 /// How long a distributed sweep waits for its first worker.
 const FIRST_WORKER_TIMEOUT: Duration = Duration::from_secs(3600);
 
-/// A worker of this process (the embedded default's), stopped with its executor.
-#[derive(Debug)]
-struct Embedded(Worker);
-
-impl LocalWorker for Embedded {
-    fn stop(self: Box<Self>) {
-        self.0.stop();
-    }
-}
-
-/// Starts local worker `i` of `slots` slots on its own client session to `endpoint`.
+/// Starts local worker `i` of `slots` slots on its own client session to `endpoint`;
+/// returns what stops it (its executor calls it).
 fn start_local_worker(
     endpoint: &str,
     i: usize,
     slots: usize,
     runner: Arc<dyn Runner>,
-) -> Result<Box<dyn LocalWorker>> {
+) -> Result<StopWorker> {
     let s = zenoh::open(NetOptions::client(endpoint).config()?)
         .wait()
         .map_err(|e| {
@@ -56,7 +47,7 @@ fn start_local_worker(
             ..WorkerOptions::default()
         },
     )?;
-    Ok(Box::new(Embedded(w)))
+    Ok(Box::new(move || w.stop()))
 }
 
 /// Starts the dashboard of `--http` on the coordinator's session (a plain subscriber).

@@ -103,16 +103,6 @@ pub fn listening_peer() -> (Session, String) {
     flutter_worker::net::open_loopback_peer().expect("a loopback peer session")
 }
 
-/// A `flutter-worker` of this process handed to an embedded executor, which stops it.
-#[derive(Debug)]
-struct LocalWorker(flutter_worker::Worker);
-
-impl flutter_coordinator::bus::LocalWorker for LocalWorker {
-    fn stop(self: Box<Self>) {
-        self.0.stop();
-    }
-}
-
 /// An embedded executor of `case` (as `flutter sweep` with no endpoint starts it): a
 /// loopback peer session and `workers` local engine workers of one slot each.
 pub fn embedded_executor(
@@ -143,7 +133,7 @@ pub fn embedded_executor(
                     ..flutter_worker::WorkerOptions::default()
                 },
             )?;
-            Ok(Box::new(LocalWorker(w)) as Box<dyn flutter_coordinator::bus::LocalWorker>)
+            Ok(Box::new(move || w.stop()) as flutter_coordinator::bus::StopWorker)
         },
     )
 }

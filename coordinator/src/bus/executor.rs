@@ -433,7 +433,7 @@ pub struct ZenohExecutor {
     core: Option<JoinHandle<()>>,
     declarations: Option<Declarations>,
     token: Option<zenoh::liveliness::LivelinessToken>,
-    local: Vec<Box<dyn LocalWorker>>,
+    local: LocalWorkers,
     endpoint: Option<String>,
     complaints: Arc<Complaints>,
 }
@@ -485,7 +485,7 @@ impl ZenohExecutor {
             core: Some(core),
             declarations: Some(declarations),
             token: Some(token),
-            local: Vec::new(),
+            local: LocalWorkers(Vec::new()),
             endpoint: None,
             complaints,
         })
@@ -526,7 +526,7 @@ impl ZenohExecutor {
         for i in 0..workers {
             let w = start_worker(endpoint, i)
                 .with_context(|| format!("starting local worker {i} on {endpoint}"))?;
-            ex.local.push(w);
+            ex.local.0.push(w);
         }
         Ok(ex)
     }
@@ -597,8 +597,8 @@ impl ZenohExecutor {
         if let Some(t) = self.token.take() {
             let _ = t.undeclare().wait();
         }
-        for w in self.local.drain(..) {
-            w.stop();
+        for stop in self.local.0.drain(..) {
+            stop();
         }
         self.declarations = None;
     }
@@ -686,13 +686,20 @@ fn refuse_second_coordinator(session: &Session, sweep: &str) -> anyhow::Result<(
     ))
 }
 
-/// A worker running in this process, owned by an embedded [`ZenohExecutor`] (the
-/// binary starts them: this crate does not depend on the worker crate).
-pub trait LocalWorker: Send + std::fmt::Debug {
-    /// Stops it: its runs end and its liveliness token goes.
-    fn stop(self: Box<Self>);
-}
+/// Stops a worker running in this process: its runs end and its liveliness token goes.
+/// An embedded [`ZenohExecutor`] calls it when it stops (the binary starts the workers:
+/// this crate does not depend on the worker crate).
+pub type StopWorker = Box<dyn FnOnce() + Send>;
 
 /// Starts local worker `i` on a session connected to the loopback endpoint (first
-/// argument) of [`ZenohExecutor::embedded`].
-pub type StartLocalWorker<'a> = dyn FnMut(&str, usize) -> anyhow::Result<Box<dyn LocalWorker>> + 'a;
+/// argument) of [`ZenohExecutor::embedded`]; returns what stops it.
+pub type StartLocalWorker<'a> = dyn FnMut(&str, usize) -> anyhow::Result<StopWorker> + 'a;
+
+/// The stops of an embedded executor's local workers, called at its shutdown.
+struct LocalWorkers(Vec<StopWorker>);
+
+impl std::fmt::Debug for LocalWorkers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} local workers", self.0.len())
+    }
+}

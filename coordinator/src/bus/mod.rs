@@ -46,5 +46,5 @@ pub mod steady;
 #[cfg(test)]
 mod tests;
 
-pub use executor::{LocalWorker, StartLocalWorker, ZenohExecutor};
+pub use executor::{StartLocalWorker, StopWorker, ZenohExecutor};
 pub use options::BusOptions;

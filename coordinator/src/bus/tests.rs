@@ -107,19 +107,6 @@ fn worker(endpoint: &str, runner: Arc<dyn Runner>, id: &str) -> Worker {
     .unwrap()
 }
 
-/// A worker of this process handed to an embedded executor, which stops it; the test
-/// keeps a view of it through the shared slot.
-#[derive(Debug)]
-struct SharedWorker(Arc<Mutex<Option<Worker>>>);
-
-impl LocalWorker for SharedWorker {
-    fn stop(self: Box<Self>) {
-        if let Some(w) = self.0.lock().ok().and_then(|mut w| w.take()) {
-            w.stop();
-        }
-    }
-}
-
 /// Checks that a record holds every sample 0..=steps exactly once, in order, with the
 /// exact values the runner produced (bit-for-bit: the codec must not alter a value).
 fn check_complete(r: &RunRecord, steps: u64) {
@@ -280,7 +267,13 @@ fn a_late_monitor_sees_the_view_and_the_history_from_step_0() {
             &format!("local-{}-{i}", std::process::id()),
         );
         *held.lock().unwrap() = Some(w);
-        Ok(Box::new(SharedWorker(held.clone())) as Box<dyn LocalWorker>)
+        // The executor stops it; the test keeps a view of it through the shared slot.
+        let held = held.clone();
+        Ok(Box::new(move || {
+            if let Some(w) = held.lock().ok().and_then(|mut w| w.take()) {
+                w.stop();
+            }
+        }) as StopWorker)
     })
     .unwrap();
     ex.submit(JobTicket {
