@@ -20,29 +20,24 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
-use zenoh::Wait;
+use zenoh::{Session, Wait};
 
 /// How long a distributed sweep waits for its first worker.
 const FIRST_WORKER_TIMEOUT: Duration = Duration::from_secs(3600);
 
-/// Starts local worker `i` of `slots` slots on its own client session to `endpoint`;
-/// returns what stops it (its executor calls it).
+/// Starts a local worker `id` of `slots` slots on `session` (the embedded executor
+/// gives each its own); returns what stops it (the executor calls it).
 fn start_local_worker(
-    endpoint: &str,
-    i: usize,
+    session: Session,
+    id: String,
     slots: usize,
     runner: Arc<dyn Runner>,
 ) -> Result<StopWorker> {
-    let s = zenoh::open(NetOptions::client(endpoint).config()?)
-        .wait()
-        .map_err(|e| {
-            anyhow::anyhow!("zenoh: local worker {i} cannot connect to {endpoint}: {e}")
-        })?;
     let w = Worker::start(
-        s,
+        session,
         runner,
         WorkerOptions {
-            id: Some(format!("local-{}-{i}", std::process::id())),
+            id: Some(id),
             slots,
             ..WorkerOptions::default()
         },
@@ -77,20 +72,10 @@ pub fn executor(
     opts.host = flutter_worker::service::hostname();
     if bus.listen.is_empty() && bus.connect.is_empty() && bus.zenoh_config.is_none() {
         let runner: Arc<dyn Runner> = Arc::new(EngineRunner::new(1));
-        let ex = flutter_worker::net::open_loopback_peer()
-            .map_err(anyhow::Error::new)
-            .and_then(|(session, endpoint)| {
-                ZenohExecutor::embedded(
-                    session,
-                    &endpoint,
-                    &case,
-                    opts,
-                    workers,
-                    1,
-                    &mut |ep, i| start_local_worker(ep, i, 1, runner.clone()),
-                )
-            })
-            .context("starting the embedded Zenoh session and local workers")?;
+        let ex = ZenohExecutor::embedded(&case, opts, workers, 1, &mut |s, id, slots| {
+            start_local_worker(s, id, slots, runner.clone())
+        })
+        .context("starting the embedded Zenoh session and local workers")?;
         let dash = start_dashboard(&ex, http)?;
         let live = ex.wait_for_workers(workers, Duration::from_secs(30));
         eprintln!(

@@ -100,7 +100,7 @@ pub fn free_endpoint() -> String {
 
 /// A peer session listening on a free loopback port (scouting off) and its endpoint.
 pub fn listening_peer() -> (Session, String) {
-    flutter_worker::net::open_loopback_peer().expect("a loopback peer session")
+    flutter_coordinator::bus::open_loopback_peer().expect("a loopback peer session")
 }
 
 /// An embedded executor of `case` (as `flutter sweep` with no endpoint starts it): a
@@ -110,26 +110,20 @@ pub fn embedded_executor(
     opts: flutter_coordinator::bus::BusOptions,
     workers: usize,
 ) -> Result<flutter_coordinator::bus::ZenohExecutor> {
-    let (session, endpoint) = flutter_worker::net::open_loopback_peer()?;
     let runner: Arc<dyn flutter_worker::Runner> =
         Arc::new(flutter_worker::runner::EngineRunner::new(1));
     flutter_coordinator::bus::ZenohExecutor::embedded(
-        session,
-        &endpoint,
         case,
         opts,
         workers,
         1,
-        &mut |ep, i| {
-            let s = zenoh::open(NetOptions::client(ep).config()?)
-                .wait()
-                .map_err(|e| anyhow!("local worker {i} cannot connect to {ep}: {e}"))?;
+        &mut |session, id, slots| {
             let w = flutter_worker::Worker::start(
-                s,
+                session,
                 runner.clone(),
                 flutter_worker::WorkerOptions {
-                    id: Some(format!("local-{}-{i}", std::process::id())),
-                    slots: 1,
+                    id: Some(id),
+                    slots,
                     ..flutter_worker::WorkerOptions::default()
                 },
             )?;

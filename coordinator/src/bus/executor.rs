@@ -5,6 +5,7 @@
 //! [`ZenohBus`].
 
 use super::lease::{Bus, Core, Event, Gauges};
+use super::loopback::{open_loopback_client, open_loopback_peer};
 use super::steady::{SteadyStats, SteadyStore};
 use super::BusOptions;
 use crate::exec::{Executor, JobTicket, RunRecord};
@@ -506,28 +507,30 @@ impl ZenohExecutor {
             .unwrap_or_default()
     }
 
-    /// The embedded default: serves `case` on `session`, a fresh private peer session
-    /// listening on the loopback `endpoint` (so no other coordinator can be on it),
-    /// then starts `workers` local workers of `slots` each with `start_worker(endpoint,
-    /// i)`, every one on its own session connected to it, all in this process. They
-    /// are stopped with the executor.
+    /// The embedded default (`flutter sweep` with no endpoint, and the tests): serves
+    /// `case` on a fresh private peer session listening on a free loopback port,
+    /// scouting off ([`open_loopback_peer`]: no other coordinator can be on it), then
+    /// starts `workers` local workers `local-<pid>-<i>` of `slots` slots each with
+    /// `start_worker(session, id, slots)`, every one on its own client session
+    /// connected to it, all in this process. They are stopped with the executor.
     pub fn embedded(
-        session: Session,
-        endpoint: &str,
         case: &Case,
         mut opts: BusOptions,
         workers: usize,
         slots: usize,
         start_worker: &mut StartLocalWorker<'_>,
     ) -> anyhow::Result<ZenohExecutor> {
+        let (session, endpoint) = open_loopback_peer()?;
         opts.parallelism.get_or_insert(workers * slots);
         let mut ex = ZenohExecutor::serve(session, case, opts)?;
-        ex.endpoint = Some(endpoint.to_string());
         for i in 0..workers {
-            let w = start_worker(endpoint, i)
+            let w = open_loopback_client(&endpoint)
+                .map_err(|e| anyhow!("zenoh: local worker {i} cannot connect to {endpoint}: {e}"))
+                .and_then(|s| start_worker(s, format!("local-{}-{i}", std::process::id()), slots))
                 .with_context(|| format!("starting local worker {i} on {endpoint}"))?;
             ex.local.0.push(w);
         }
+        ex.endpoint = Some(endpoint);
         Ok(ex)
     }
 
@@ -691,9 +694,11 @@ fn refuse_second_coordinator(session: &Session, sweep: &str) -> anyhow::Result<(
 /// this crate does not depend on the worker crate).
 pub type StopWorker = Box<dyn FnOnce() + Send>;
 
-/// Starts local worker `i` on a session connected to the loopback endpoint (first
-/// argument) of [`ZenohExecutor::embedded`]; returns what stops it.
-pub type StartLocalWorker<'a> = dyn FnMut(&str, usize) -> anyhow::Result<StopWorker> + 'a;
+/// Starts a local worker of [`ZenohExecutor::embedded`] on the given session (its own,
+/// a client of the executor's loopback endpoint) with the given id and slot count;
+/// returns what stops it.
+pub type StartLocalWorker<'a> =
+    dyn FnMut(Session, String, usize) -> anyhow::Result<StopWorker> + 'a;
 
 /// The stops of an embedded executor's local workers, called at its shutdown.
 struct LocalWorkers(Vec<StopWorker>);

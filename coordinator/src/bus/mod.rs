@@ -40,6 +40,7 @@
 
 mod executor;
 mod lease;
+mod loopback;
 pub mod monitor;
 mod options;
 pub mod steady;
@@ -47,4 +48,5 @@ pub mod steady;
 mod tests;
 
 pub use executor::{StartLocalWorker, StopWorker, ZenohExecutor};
+pub use loopback::open_loopback_peer;
 pub use options::BusOptions;

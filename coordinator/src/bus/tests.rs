@@ -13,7 +13,6 @@ use flutter_proto::wire::{
 };
 use flutter_proto::Case;
 use flutter_proto::{AeroModel, RunSpec};
-use flutter_worker::net::open_loopback_peer;
 use flutter_worker::{NetOptions, Runner, Worker, WorkerOptions};
 use std::collections::HashSet;
 use std::sync::atomic::AtomicBool;
@@ -93,8 +92,13 @@ fn worker(endpoint: &str, runner: Arc<dyn Runner>, id: &str) -> Worker {
     let s = zenoh::open(NetOptions::client(endpoint).config().unwrap())
         .wait()
         .unwrap();
+    worker_on(s, runner, id)
+}
+
+/// A test worker `id` of one slot on `session` (claims held 2 s, batches of 64).
+fn worker_on(session: Session, runner: Arc<dyn Runner>, id: &str) -> Worker {
     Worker::start(
-        s,
+        session,
         runner,
         WorkerOptions {
             id: Some(id.into()),
@@ -258,14 +262,9 @@ fn a_late_monitor_sees_the_view_and_the_history_from_step_0() {
     let mut opts = BusOptions::new("t-mon");
     opts.view_interval = Duration::from_millis(50);
     let runner = test_runner(Duration::from_millis(1), f64::INFINITY);
-    let (session, endpoint) = open_loopback_peer().unwrap();
     let held = Arc::new(Mutex::new(None));
-    let mut ex = ZenohExecutor::embedded(session, &endpoint, &case, opts, 1, 1, &mut |ep, i| {
-        let w = worker(
-            ep,
-            runner.clone(),
-            &format!("local-{}-{i}", std::process::id()),
-        );
+    let mut ex = ZenohExecutor::embedded(&case, opts, 1, 1, &mut |s, id, _slots| {
+        let w = worker_on(s, runner.clone(), &id);
         *held.lock().unwrap() = Some(w);
         // The executor stops it; the test keeps a view of it through the shared slot.
         let held = held.clone();
