@@ -3,13 +3,23 @@
 
 use super::monitor::{fetch_history, render, run_monitor, MonitorOptions};
 use super::*;
+use crate::exec::{Executor, JobTicket, RunOutcome, RunRecord};
 use flutter_engine::aeroelastic::{Sample, Sink};
+use flutter_proto::codec;
+use flutter_proto::keys;
 use flutter_proto::wire::Ending;
+use flutter_proto::wire::{
+    Claim, ClaimReply, Job, LeaseSecret, Message, RunResult, SampleBatch, Verdict,
+};
+use flutter_proto::Case;
 use flutter_proto::{AeroModel, RunSpec};
-use flutter_worker::net::open_loopback_peer;
 use flutter_worker::{NetOptions, Runner, Worker, WorkerOptions};
 use std::collections::HashSet;
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use zenoh::qos::CongestionControl;
+use zenoh::{Session, Wait};
 
 const GOLAND: &str = include_str!("../../../cases/goland.toml");
 
@@ -82,8 +92,13 @@ fn worker(endpoint: &str, runner: Arc<dyn Runner>, id: &str) -> Worker {
     let s = zenoh::open(NetOptions::client(endpoint).config().unwrap())
         .wait()
         .unwrap();
+    worker_on(s, runner, id)
+}
+
+/// A test worker `id` of one slot on `session` (claims held 2 s, batches of 64).
+fn worker_on(session: Session, runner: Arc<dyn Runner>, id: &str) -> Worker {
     Worker::start(
-        s,
+        session,
         runner,
         WorkerOptions {
             id: Some(id.into()),
@@ -94,19 +109,6 @@ fn worker(endpoint: &str, runner: Arc<dyn Runner>, id: &str) -> Worker {
         },
     )
     .unwrap()
-}
-
-/// A worker of this process handed to an embedded executor, which stops it; the test
-/// keeps a view of it through the shared slot.
-#[derive(Debug)]
-struct SharedWorker(Arc<Mutex<Option<Worker>>>);
-
-impl LocalWorker for SharedWorker {
-    fn stop(self: Box<Self>) {
-        if let Some(w) = self.0.lock().ok().and_then(|mut w| w.take()) {
-            w.stop();
-        }
-    }
 }
 
 /// Checks that a record holds every sample 0..=steps exactly once, in order, with the
@@ -260,16 +262,17 @@ fn a_late_monitor_sees_the_view_and_the_history_from_step_0() {
     let mut opts = BusOptions::new("t-mon");
     opts.view_interval = Duration::from_millis(50);
     let runner = test_runner(Duration::from_millis(1), f64::INFINITY);
-    let (session, endpoint) = open_loopback_peer().unwrap();
     let held = Arc::new(Mutex::new(None));
-    let mut ex = ZenohExecutor::embedded(session, &endpoint, &case, opts, 1, 1, &mut |ep, i| {
-        let w = worker(
-            ep,
-            runner.clone(),
-            &format!("local-{}-{i}", std::process::id()),
-        );
+    let mut ex = ZenohExecutor::embedded(&case, opts, 1, 1, &mut |s, id, _slots| {
+        let w = worker_on(s, runner.clone(), &id);
         *held.lock().unwrap() = Some(w);
-        Ok(Box::new(SharedWorker(held.clone())) as Box<dyn LocalWorker>)
+        // The executor stops it; the test keeps a view of it through the shared slot.
+        let held = held.clone();
+        Ok(Box::new(move || {
+            if let Some(w) = held.lock().ok().and_then(|mut w| w.take()) {
+                w.stop();
+            }
+        }) as StopWorker)
     })
     .unwrap();
     ex.submit(JobTicket {
@@ -810,19 +813,25 @@ fn claims_prefer_jobs_that_do_not_wait_for_another_workers_steady_flow() {
     let preparing: HashSet<u64> = [0.7f64.to_bits()].into_iter().collect();
     // Two jobs at M 0.7 (being prepared elsewhere), then one at M 0.725.
     assert_eq!(
-        super::pick_queued(&[m(0.7), m(0.7), m(0.725)], &preparing),
+        super::lease::pick_queued(&[m(0.7), m(0.7), m(0.725)], &preparing),
         Some(2)
     );
     // A strip job (no steady flow) never waits.
-    assert_eq!(super::pick_queued(&[m(0.7), None], &preparing), Some(1));
+    assert_eq!(
+        super::lease::pick_queued(&[m(0.7), None], &preparing),
+        Some(1)
+    );
     // Nothing being prepared: plain queue order.
     assert_eq!(
-        super::pick_queued(&[m(0.7), m(0.725)], &HashSet::new()),
+        super::lease::pick_queued(&[m(0.7), m(0.725)], &HashSet::new()),
         Some(0)
     );
     // Everything would wait: the first.
-    assert_eq!(super::pick_queued(&[m(0.7), m(0.7)], &preparing), Some(0));
-    assert_eq!(super::pick_queued(&[], &preparing), None);
+    assert_eq!(
+        super::lease::pick_queued(&[m(0.7), m(0.7)], &preparing),
+        Some(0)
+    );
+    assert_eq!(super::lease::pick_queued(&[], &preparing), None);
 }
 
 /// One coordinator per sweep: a second coordinator of the same sweep id on the bus
