@@ -61,8 +61,6 @@ pub enum NetError {
         reason: String,
         waited_s: f64,
     },
-    #[error("cannot open a loopback peer session on 127.0.0.1: {0}")]
-    Loopback(String),
 }
 
 fn json_list(v: &[String]) -> String {
@@ -290,29 +288,6 @@ fn probe(addr: &str) -> Result<(), String> {
 pub fn free_local_port() -> std::io::Result<u16> {
     let l = std::net::TcpListener::bind("127.0.0.1:0")?;
     Ok(l.local_addr()?.port())
-}
-
-/// Opens a peer session listening on `tcp/127.0.0.1:<free port>` with scouting off (the
-/// embedded bus of `flutter sweep`, and the tests' private buses); returns it and the
-/// endpoint to connect to.
-pub fn open_loopback_peer() -> Result<(zenoh::Session, String), NetError> {
-    use zenoh::Wait;
-    let mut last = String::new();
-    for _ in 0..5 {
-        let port = free_local_port().map_err(|e| NetError::Loopback(e.to_string()))?;
-        let endpoint = format!("tcp/127.0.0.1:{port}");
-        let cfg = NetOptions {
-            mode: Some("peer".into()),
-            listen: vec![endpoint.clone()],
-            ..NetOptions::default()
-        }
-        .config()?;
-        match zenoh::open(cfg).wait() {
-            Ok(s) => return Ok((s, endpoint)),
-            Err(e) => last = e.to_string(), // the port was taken in between: retry
-        }
-    }
-    Err(NetError::Loopback(last))
 }
 
 #[cfg(test)]

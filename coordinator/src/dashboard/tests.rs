@@ -112,7 +112,7 @@ fn addresses_default_to_loopback() {
 /// rebinding) on loopback.
 #[test]
 fn serves_the_page_and_the_bus_read_only() {
-    let (session, _ep) = flutter_worker::net::open_loopback_peer().unwrap();
+    let (session, _ep) = crate::bus::open_loopback_peer().unwrap();
     let dash = Dashboard::start(
         &session,
         &DashboardOptions {
