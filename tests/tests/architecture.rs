@@ -30,7 +30,13 @@ fn root() -> PathBuf {
 fn members() -> BTreeMap<String, Member> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
         .current_dir(root())
         .output()
         .expect("cargo metadata runs");
@@ -51,7 +57,11 @@ fn members() -> BTreeMap<String, Member> {
         .map(|p| {
             let manifest = PathBuf::from(p["manifest_path"].as_str().unwrap());
             let dir = manifest.parent().unwrap().canonicalize().unwrap();
-            let rel = dir.strip_prefix(&root).unwrap().to_string_lossy().to_string();
+            let rel = dir
+                .strip_prefix(&root)
+                .unwrap()
+                .to_string_lossy()
+                .to_string();
             let deps = p["dependencies"]
                 .as_array()
                 .unwrap()
@@ -60,8 +70,15 @@ fn members() -> BTreeMap<String, Member> {
                 .map(|d| d["name"].as_str().unwrap().to_string())
                 .filter(|n| names.contains(n))
                 .collect();
-            let dir = if rel.is_empty() { String::new() } else { format!("{rel}/") };
-            (p["name"].as_str().unwrap().to_string(), Member { dir, deps })
+            let dir = if rel.is_empty() {
+                String::new()
+            } else {
+                format!("{rel}/")
+            };
+            (
+                p["name"].as_str().unwrap().to_string(),
+                Member { dir, deps },
+            )
         })
         .collect()
 }
