@@ -235,17 +235,7 @@ fn open_journal(setup: &SweepSetup, path: &Path) -> Result<Resume> {
             Err(e) => e,
         })?;
     if let Some(r) = r.journal.repair() {
-        eprintln!(
-            "journal {}: {}; {} frame(s) lost, {} intact run(s) kept{}",
-            path.display(),
-            r.first,
-            r.frames_lost,
-            r.kept,
-            r.backup
-                .as_ref()
-                .map(|b| format!(" (the original is kept as {})", b.display()))
-                .unwrap_or_default()
-        );
+        eprintln!("journal {}: {r}", path.display());
     }
     if r.rerun > 0 {
         eprintln!(

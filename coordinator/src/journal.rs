@@ -60,6 +60,21 @@ pub struct Repair {
     pub first: String,
 }
 
+impl std::fmt::Display for Repair {
+    /// What was wrong first, the frames lost, the runs kept and where the original is.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}; {} frame(s) lost, {} intact run(s) kept",
+            self.first, self.frames_lost, self.kept
+        )?;
+        match &self.backup {
+            Some(b) => write!(f, " (the original is kept as {})", b.display()),
+            None => Ok(()),
+        }
+    }
+}
+
 impl Journal {
     /// Opens (creating if needed) the journal at `path` and returns it with the entries
     /// already in it ([`Journal::repair`] says what had to be repaired). A torn tail (a crash while writing)
@@ -109,17 +124,7 @@ impl Journal {
                     .doing(|| format!("rewriting the journal {}", path.display()))?;
                 r.backup = Some(backup);
             }
-            tracing::warn!(
-                "journal {}: {}; {} frame(s) lost, {} intact run(s) kept{}",
-                path.display(),
-                r.first,
-                r.frames_lost,
-                r.kept,
-                r.backup
-                    .as_ref()
-                    .map(|b| format!("; the original is kept as {}", b.display()))
-                    .unwrap_or_default()
-            );
+            tracing::warn!("journal {}: {r}", path.display());
             repair = Some(r);
         }
         let file = OpenOptions::new()
