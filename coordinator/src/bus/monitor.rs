@@ -273,40 +273,26 @@ pub fn run_monitor(
     };
     let surfaces: Surfaces = Arc::default();
     let slots = surfaces.clone();
-    let _surface_sub = session
-        .declare_subscriber(surface_key)
-        .history(
-            HistoryConfig::default()
-                .max_samples(1)
-                .detect_late_publishers(),
-        )
-        .callback(
-            move |s| match codec::decode_surface_frame(&s.payload().to_bytes()) {
-                Ok(f) => {
-                    let mut m = slots.lock().unwrap();
-                    let k = (f.sweep.clone(), f.job_id);
-                    // Frames of one publisher arrive in order; keep the newest step of
-                    // the newest attempt (history replies may follow live frames).
-                    let newer = m
-                        .get(&k)
-                        .is_none_or(|o| (f.attempt, f.step) > (o.frame.attempt, o.frame.step));
-                    if newer {
-                        let written = m.get(&k).and_then(|o| o.written);
-                        m.insert(
-                            k,
-                            SurfaceSlot {
-                                frame: f,
-                                fresh: true,
-                                written,
-                            },
-                        );
-                    }
-                }
-                Err(e) => tracing::warn!("undecodable surface frame on {}: {e}", s.key_expr()),
-            },
-        )
-        .wait()
-        .map_err(|e| anyhow!("zenoh: {e}"))?;
+    let _surface_sub = subscribe_surfaces(session, surface_key, move |f| {
+        let mut m = slots.lock().unwrap();
+        let k = (f.sweep.clone(), f.job_id);
+        // Frames of one publisher arrive in order; keep the newest step of the newest
+        // attempt (history replies may follow live frames).
+        let newer = m
+            .get(&k)
+            .is_none_or(|o| (f.attempt, f.step) > (o.frame.attempt, o.frame.step));
+        if newer {
+            let written = m.get(&k).and_then(|o| o.written);
+            m.insert(
+                k,
+                SurfaceSlot {
+                    frame: f,
+                    fresh: true,
+                    written,
+                },
+            );
+        }
+    })?;
     let start = Instant::now();
     let mut latest: BTreeMap<String, (MonitorView, Instant)> = BTreeMap::new();
     let mut last_draw = Instant::now() - opts.refresh;
@@ -352,6 +338,33 @@ pub fn run_monitor(
         }
     }
     Ok(frames)
+}
+
+/// Subscribes to the surface frames on `key` (one run's, one sweep's or every sweep's)
+/// with zenoh-ext's history of one frame per publisher, so that a monitor joining
+/// mid-run gets each run's latest frame at once; each decoded frame goes to `on_frame`,
+/// an undecodable one is logged. The one surface subscriber of the `flutter monitor`
+/// loop and of the dashboard's feed.
+pub fn subscribe_surfaces(
+    session: &Session,
+    key: String,
+    on_frame: impl Fn(Box<SurfaceFrame>) + Send + Sync + 'static,
+) -> anyhow::Result<zenoh_ext::AdvancedSubscriber<()>> {
+    session
+        .declare_subscriber(key)
+        .history(
+            HistoryConfig::default()
+                .max_samples(1)
+                .detect_late_publishers(),
+        )
+        .callback(
+            move |s| match codec::decode_surface_frame(&s.payload().to_bytes()) {
+                Ok(f) => on_frame(f),
+                Err(e) => tracing::warn!("undecodable surface frame on {}: {e}", s.key_expr()),
+            },
+        )
+        .wait()
+        .map_err(|e| anyhow!("zenoh: {e}"))
 }
 
 /// Fetches every sample of a running job so far, from step 0, from its coordinator.

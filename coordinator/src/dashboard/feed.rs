@@ -6,7 +6,7 @@
 //! [`SURFACE_INTERVAL`]. Nothing is published or answered on the bus.
 
 use super::hub::{Hub, LinearPoint};
-use crate::bus::monitor::fetch_history;
+use crate::bus::monitor::{fetch_history, subscribe_surfaces};
 use anyhow::anyhow;
 use flutter_proto::codec;
 use flutter_proto::keys;
@@ -16,7 +16,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::{Session, Wait};
-use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig};
 
 /// How often the samples of each running run are fetched.
 pub const HISTORY_INTERVAL: Duration = Duration::from_millis(500);
@@ -82,30 +81,16 @@ impl Feed {
         ));
         let fresh: Arc<Mutex<BTreeMap<(String, u64), bool>>> = Arc::default();
         let (h, fr) = (hub.clone(), fresh.clone());
-        subs.push(Box::new(
-            session
-                .declare_subscriber(surface_key)
-                .history(
-                    HistoryConfig::default()
-                        .max_samples(1)
-                        .detect_late_publishers(),
-                )
-                .callback(
-                    move |s| match codec::decode_surface_frame(&s.payload().to_bytes()) {
-                        Ok(f) => {
-                            let k = (f.sweep.clone(), f.job_id);
-                            if h.lock().unwrap().on_surface(*f) {
-                                fr.lock().unwrap().insert(k, true);
-                            }
-                        }
-                        Err(e) => {
-                            tracing::warn!("undecodable surface frame on {}: {e}", s.key_expr())
-                        }
-                    },
-                )
-                .wait()
-                .map_err(z)?,
-        ));
+        subs.push(Box::new(subscribe_surfaces(
+            session,
+            surface_key,
+            move |f| {
+                let k = (f.sweep.clone(), f.job_id);
+                if h.lock().unwrap().on_surface(*f) {
+                    fr.lock().unwrap().insert(k, true);
+                }
+            },
+        )?));
         let stop = Arc::new(AtomicBool::new(false));
         let linear: LinearSource = Arc::default();
         let (st, sess, lin) = (stop.clone(), session.clone(), linear.clone());
