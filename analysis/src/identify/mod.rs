@@ -30,6 +30,7 @@ mod tests;
 
 pub use logdec::{log_decrement, LogDecOptions, LogDecrement};
 pub use pencil::identify;
+pub(crate) use tracking::assign;
 pub use tracking::{mac, track, TrackOptions, Tracking};
 
 use serde::{Deserialize, Serialize};

@@ -84,11 +84,7 @@ pub fn track(prev: &[Pole], next: &[Pole], opts: &TrackOptions) -> Tracking {
             sim[i][j] = if s >= opts.min_similarity { s } else { 0.0 };
         }
     }
-    let assignment = if nn <= 16 {
-        assign_exact(&sim)
-    } else {
-        assign_greedy(&sim)
-    };
+    let assignment = assign(&sim, nn);
     let mut out = Tracking {
         assignment: assignment.clone(),
         similarity: vec![0.0; np],
@@ -111,6 +107,16 @@ pub fn track(prev: &[Pole], next: &[Pole], opts: &TrackOptions) -> Tracking {
         }
     }
     out
+}
+
+/// Maximum-weight matching of the rows of `sim` (similarities, 0 = not allowed) to its
+/// `ncols` columns: exact up to 16 columns, greedy above.
+pub(crate) fn assign(sim: &[Vec<f64>], ncols: usize) -> Vec<Option<usize>> {
+    if ncols <= 16 {
+        assign_exact(sim)
+    } else {
+        assign_greedy(sim)
+    }
 }
 
 /// Maximum-weight matching by DP over subsets of the columns (columns <= 16).
