@@ -204,6 +204,24 @@ pub fn track_modes(runs: &[RunPoles<'_>], opts: &ModeTrackOptions) -> Vec<Tracke
         .collect()
 }
 
+/// [`track_modes`] over finished runs' fits, each with its dynamic pressure, Pa (a run
+/// without an identification has no poles), with the default options.
+pub fn track_fits<'a>(
+    fits: impl IntoIterator<Item = (f64, &'a crate::evaluate::RunFit)>,
+) -> Vec<TrackedMode> {
+    let runs: Vec<RunPoles<'a>> = fits
+        .into_iter()
+        .map(|(q_pa, f)| RunPoles {
+            q_pa,
+            poles: f
+                .identification
+                .as_ref()
+                .map_or(&[][..], |i| i.poles.as_slice()),
+        })
+        .collect();
+    track_modes(&runs, &ModeTrackOptions::default())
+}
+
 fn positive_or(v: f64, default: f64) -> f64 {
     if v.is_finite() && v > 0.0 {
         v

@@ -11,7 +11,9 @@
 //! `zeta_min(Q)` (fraction of critical, POSITIVE = STABLE). It is continuous even where
 //! the identity of the least-damped mode changes, so a sign change brackets a Q at which
 //! some mode is neutrally stable, and with a stable lower end that is the lowest such Q
-//! in the bracket.
+//! in the bracket. With a damping margin ([`SearchConfig::damping_margin_g`]) the
+//! function is `zeta_min(Q) + g / 2`, zero where the least-damped mode reaches
+//! NASTRAN's `g = -2 zeta = margin`.
 //!
 //! Phases: (1) bracket — around a hint (any estimate of the flutter Q: linear p-k, a
 //! DLM p-k, the Q of an earlier sweep; see [`SearchConfig::hint_q_pa`]) with two runs
@@ -96,6 +98,39 @@ pub struct SearchConfig {
     /// theory's for strip runs; any better estimate, such as an earlier sweep's result,
     /// starts the search closer and saves runs).
     pub hint_q_pa: Option<f64>,
+    /// Damping margin in NASTRAN's sign `g = -2 zeta` (dimensionless, default 0): the
+    /// function searched is `zeta_min(Q) + damping_margin_g / 2`, so the boundary is
+    /// where the least-damped mode reaches `g = damping_margin_g`. With 0 the search is
+    /// the plain zeta_min(Q) one, bit for bit. Within [-0.2, 0.2].
+    #[serde(default)]
+    pub damping_margin_g: f64,
+}
+
+impl SearchConfig {
+    /// The boundary's damping ratio, `-damping_margin_g / 2` (0 without a margin).
+    pub fn zeta_boundary(&self) -> f64 {
+        if self.damping_margin_g == 0.0 {
+            0.0
+        } else {
+            -0.5 * self.damping_margin_g
+        }
+    }
+    /// `zeta` measured from the boundary (unchanged, bit for bit, without a margin).
+    fn from_boundary(&self, zeta: f64) -> f64 {
+        if self.damping_margin_g == 0.0 {
+            zeta
+        } else {
+            zeta + 0.5 * self.damping_margin_g
+        }
+    }
+    /// The inverse of [`SearchConfig::from_boundary`].
+    fn to_damping(&self, z: f64) -> f64 {
+        if self.damping_margin_g == 0.0 {
+            z
+        } else {
+            z - 0.5 * self.damping_margin_g
+        }
+    }
 }
 
 /// One run of the search and its outcome.
@@ -232,6 +267,12 @@ impl MachSearch {
             return Err(format!(
                 "rel_tolerance = {}: must lie in (0, 1)",
                 cfg.rel_tolerance
+            ));
+        }
+        if !(cfg.damping_margin_g.is_finite() && cfg.damping_margin_g.abs() <= 0.2) {
+            return Err(format!(
+                "damping_margin_g = {}: must lie in [-0.2, 0.2]",
+                cfg.damping_margin_g
             ));
         }
         if cfg.max_runs < 2 {
@@ -374,7 +415,11 @@ impl MachSearch {
         let mut v: Vec<(f64, f64, &SearchRun)> = self
             .runs
             .iter()
-            .filter_map(|r| r.evaluation.zeta().map(|z| (r.q_pa, z, r)))
+            .filter_map(|r| {
+                r.evaluation
+                    .zeta()
+                    .map(|z| (r.q_pa, self.cfg.from_boundary(z), r))
+            })
             .collect();
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         v
@@ -548,7 +593,7 @@ impl MachSearch {
             if q_hi >= self.cfg.q_max_pa * (1.0 - 1e-12) {
                 return self.finish(SearchStatus::NoFlutterInRange {
                     q_max_pa: self.cfg.q_max_pa,
-                    zeta_at_max: z_hi,
+                    zeta_at_max: self.cfg.to_damping(z_hi),
                 });
             }
             let ceiling = (q_hi * EXTRAPOLATE_MAX).min(self.cfg.q_max_pa);
@@ -743,9 +788,9 @@ impl MachSearch {
             frequency_hz,
             critical_mode: m_hi.or(m_lo),
             q_stable_pa: ql,
-            zeta_stable: zl,
+            zeta_stable: self.cfg.to_damping(zl),
             q_unstable_pa: qh,
-            zeta_unstable: zh,
+            zeta_unstable: self.cfg.to_damping(zh),
             mode_switch: m_lo.is_some() && m_hi.is_some() && m_lo != m_hi,
             diverged_end,
         }
@@ -817,6 +862,45 @@ mod tests {
             rel_tolerance: 0.01,
             max_runs: 20,
             hint_q_pa: hint,
+            damping_margin_g: 0.0,
+        }
+    }
+
+    /// A damping margin moves the boundary to g = -2 zeta = margin: zeta = 0.02 -
+    /// 1e-6 Q (1/Pa) reaches zeta = 0 at 20 kPa, g = 0.02 (zeta = -0.01) at 30 kPa and
+    /// g = -0.02 (zeta = +0.01) at 10 kPa; linear, so the root is exact (1e-9). The
+    /// bracket's damping ratios are the runs' own, on either side of the boundary.
+    #[test]
+    fn a_damping_margin_moves_the_boundary() {
+        let law = |q: f64| Evaluation::Damped {
+            damping_ratio: 0.02 - 1e-6 * q,
+            frequency_hz: 8.0,
+            mode: 0,
+        };
+        for (g, want) in [(0.0, 20_000.0), (0.02, 30_000.0), (-0.02, 10_000.0)] {
+            let c = SearchConfig {
+                damping_margin_g: g,
+                ..cfg(None)
+            };
+            let zb = c.zeta_boundary();
+            assert_eq!(zb, -0.5 * g);
+            let s = drive(MachSearch::new(c).unwrap(), law);
+            let SearchStatus::Converged(fp) = s.status() else {
+                panic!("g = {g}: {:?}", s.status());
+            };
+            assert!(
+                (fp.q_flutter_pa - want).abs() < 1e-9 * want,
+                "g = {g}: {fp:?}"
+            );
+            assert_eq!(fp.zeta_stable, 0.02 - 1e-6 * fp.q_stable_pa);
+            assert!(fp.zeta_stable > zb && fp.zeta_unstable <= zb, "{fp:?}");
+        }
+        for g in [0.3, f64::NAN] {
+            let c = SearchConfig {
+                damping_margin_g: g,
+                ..cfg(None)
+            };
+            assert!(MachSearch::new(c).unwrap_err().contains("damping_margin_g"));
         }
     }
 

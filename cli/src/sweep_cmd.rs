@@ -448,6 +448,7 @@ fn write_outputs(
         let files = (|| -> Result<()> {
             output::write_file(out, "boundary.json", &serde_json::to_string_pretty(b)?)?;
             output::write_file(out, "boundary.csv", &output::boundary_csv(b))?;
+            output::write_file(out, "boundary-modes.csv", &output::modes_csv(b))?;
             write_sweep_f06(out, case, setup.aero, linear, solutions, outcomes)
         })();
         drop(executor);

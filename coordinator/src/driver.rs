@@ -16,6 +16,7 @@ use crate::exec::{Executor, JobTicket};
 use crate::journal::Journal;
 use anyhow::{bail, Context, Result};
 use flutter_analysis::evaluate::{evaluate_run, RunFit};
+use flutter_analysis::modes::{name_flutter_mode, track_fits};
 use flutter_analysis::search::{Evaluation, MachSearch, SearchConfig, SearchStatus};
 use flutter_engine::plan::run_spec;
 use flutter_engine::structure::ModalModel;
@@ -148,7 +149,14 @@ pub fn sweep_status(setup: &SweepSetup, outcomes: &[MachOutcome], finished: bool
                 SearchStatus::Converged(fp) => (
                     Some((fp.q_stable_pa, fp.q_unstable_pa)),
                     Some(fp.q_flutter_pa),
-                    fp.frequency_hz,
+                    // The flutter mode's frequency, as in boundary.json.
+                    name_flutter_mode(
+                        &track_fits(o.runs.iter().map(|(r, f)| (r.spec.q_pa, f))),
+                        fp,
+                        o.search.config().zeta_boundary(),
+                    )
+                    .frequency_hz
+                    .or(fp.frequency_hz),
                     String::new(),
                 ),
                 SearchStatus::Searching => (None, None, None, "searching".into()),
@@ -282,6 +290,7 @@ pub fn run_sweep(
             rel_tolerance: sp.q_rel_tolerance,
             max_runs: sp.max_runs_per_mach,
             hint_q_pa: setup.hints_q_pa.get(i).copied().flatten(),
+            damping_margin_g: setup.case.search.damping_margin_g,
         };
         searches.push(
             MachSearch::new(cfg)

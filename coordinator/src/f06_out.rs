@@ -5,9 +5,7 @@
 //! units, damping g = -2 zeta (negative stable), as every block's header says.
 
 use crate::driver::MachOutcome;
-use flutter_analysis::identify::critical_pole;
 use flutter_analysis::report::f06::{FlutterPoint, FlutterRow, FlutterSummary};
-use flutter_analysis::search::Evaluation;
 use flutter_engine::aero::strip::pk::PkSweep;
 use std::f64::consts::PI;
 
@@ -55,9 +53,11 @@ pub fn pk_summary(case: &str, method: &str, subcase: usize, scan: &PkSweep) -> F
     )
 }
 
-/// The time-domain runs of one Mach number: POINT 1, one row per run with an identified
-/// damping (by increasing Q), the least-damped identified mode of each run. Runs that
-/// diverged or failed carry no damping and are left out. `None` if no run has one.
+/// The time-domain runs of one Mach number, PKNL style: POINT n is tracked aeroelastic
+/// mode n ([`crate::output::tracked_modes`]), one row per run where the fit resolved it
+/// (by increasing Q, at the run's velocity and density), so that an F06 reader plots the
+/// nonlinear runs as a V-g diagram. Runs that diverged or failed carry no poles and are
+/// left out. `None` if no run has an identified mode.
 pub fn time_domain_summary(
     case: &str,
     method: &str,
@@ -65,48 +65,50 @@ pub fn time_domain_summary(
     b_ref_m: f64,
     o: &MachOutcome,
 ) -> Option<FlutterSummary> {
-    let mut runs: Vec<_> = o.runs.iter().collect();
-    runs.sort_by(|a, b| a.0.spec.q_pa.total_cmp(&b.0.spec.q_pa));
-    let rows: Vec<FlutterRow> = runs
+    let modes = crate::output::tracked_modes(o);
+    let points: Vec<FlutterPoint> = modes
         .iter()
-        .filter_map(|(rec, fit)| {
-            let Evaluation::Damped {
-                damping_ratio,
-                frequency_hz,
-                ..
-            } = fit.evaluation
-            else {
-                return None;
-            };
-            let v = rec.spec.velocity_m_s;
-            let growth = fit
-                .identification
-                .as_ref()
-                .and_then(critical_pole)
-                .map(|p| p.growth_rate_1_s);
-            let w = 2.0 * PI * frequency_hz;
-            Some(FlutterRow {
-                reduced_frequency: w * b_ref_m / v,
-                density_kg_m3: rec.spec.density_kg_m3(),
-                mach: o.mach,
-                velocity_m_s: v,
-                damping_ratio,
-                frequency_hz,
-                eigenvalue_rad_s: growth.map(|g| (g, w)),
-            })
+        .map(|m| FlutterPoint {
+            rows: m
+                .runs
+                .iter()
+                .filter_map(|p| {
+                    let (rec, fit) = o.runs.iter().find(|(r, f)| {
+                        r.spec.q_pa.to_bits() == p.q_pa.to_bits()
+                            && f.identification.as_ref().is_some_and(|i| {
+                                i.poles.get(p.pole).is_some_and(|x| {
+                                    x.frequency_hz.to_bits() == p.frequency_hz.to_bits()
+                                })
+                            })
+                    })?;
+                    let pole = &fit.identification.as_ref()?.poles[p.pole];
+                    let v = rec.spec.velocity_m_s;
+                    let w = 2.0 * PI * p.frequency_hz;
+                    Some(FlutterRow {
+                        reduced_frequency: w * b_ref_m / v,
+                        density_kg_m3: rec.spec.density_kg_m3(),
+                        mach: o.mach,
+                        velocity_m_s: v,
+                        damping_ratio: p.damping_ratio,
+                        frequency_hz: p.frequency_hz,
+                        eigenvalue_rad_s: Some((pole.growth_rate_1_s, w)),
+                    })
+                })
+                .collect(),
         })
+        .filter(|p| !p.rows.is_empty())
         .collect();
-    if rows.is_empty() {
+    if points.is_empty() {
         return None;
     }
     Some(summary(
         case,
         format!(
-            "{case}: MACH {:.4} {method} TIME DOMAIN (POINT 1 = LEAST-DAMPED IDENTIFIED MODE OF EACH RUN)",
+            "{case}: MACH {:.4} {method} TIME DOMAIN (POINT = TRACKED AEROELASTIC MODE)",
             o.mach
         ),
         subcase,
-        vec![FlutterPoint { rows }],
+        points,
     ))
 }
 

@@ -4,6 +4,7 @@
 use crate::driver::MachOutcome;
 use anyhow::{Context, Result};
 use flutter_analysis::evaluate::RunFit;
+use flutter_analysis::modes::{name_flutter_mode, track_fits, Crossing, TrackedMode};
 use flutter_analysis::search::{Evaluation, SearchStatus};
 use flutter_proto::{Case, RunOutcome, RunRecord};
 use serde::{Deserialize, Serialize};
@@ -79,6 +80,19 @@ pub struct BoundaryEntry {
     /// Method of `linear_pk_q_flutter_pa`: "strip" (Theodorsen strip theory,
     /// Prandtl-Glauert) or "dlm" (doublet lattice).
     pub linear_pk_method: String,
+    /// The tracked aeroelastic mode that crosses the boundary inside the bracket
+    /// (numbered as in `tracked_modes`), whose frequency `frequency_hz` is.
+    #[serde(default)]
+    pub flutter_mode: Option<usize>,
+    /// Every aeroelastic mode tracked across this Mach number's runs
+    /// ([`flutter_analysis::modes`]): its number and, at each run where the fit resolved
+    /// it, Q (Pa), frequency (Hz) and damping ratio (positive stable).
+    #[serde(default)]
+    pub tracked_modes: Vec<TrackedMode>,
+    /// Every destabilising crossing of the boundary by a tracked mode in the runs'
+    /// range, ascending Q (two where two modes cross).
+    #[serde(default)]
+    pub flutter_crossings: Vec<Crossing>,
     /// Flight conditions of the flutter point ([`FlightColumns`]).
     #[serde(flatten)]
     pub flight: FlightColumns,
@@ -244,6 +258,16 @@ fn summarize_run(mach: f64, rec: &RunRecord, fit: &RunFit) -> RunSummary {
     }
 }
 
+/// The aeroelastic modes tracked across a Mach number's runs
+/// ([`flutter_analysis::modes::track_modes`]), the runs taken in the order they were
+/// proposed (by job id), so that the result does not depend on the order in which they
+/// finished.
+pub fn tracked_modes(o: &MachOutcome) -> Vec<TrackedMode> {
+    let mut runs: Vec<&(RunRecord, RunFit)> = o.runs.iter().collect();
+    runs.sort_by_key(|(r, _)| r.job_id);
+    track_fits(runs.into_iter().map(|(r, f)| (r.spec.q_pa, f)))
+}
+
 /// Builds the boundary table from the finished searches; `pk` is the linear p-k flutter
 /// Q per Mach number by the method named `pk_method`; `omega_rad_s` are the
 /// structure's natural frequencies (the speed index's reference torsion mode).
@@ -263,6 +287,8 @@ pub fn boundary(
             let mut runs: Vec<RunSummary> = o.runs.iter().map(|(r, f)| summarize_run(o.mach, r, f)).collect();
             runs.sort_by(|a, b| a.q_pa.total_cmp(&b.q_pa));
             let v = o.velocity_m_s;
+            let tracked = tracked_modes(o);
+            let zeta_boundary = o.search.config().zeta_boundary();
             let mut e = BoundaryEntry {
                 mach: o.mach,
                 status: String::new(),
@@ -279,6 +305,9 @@ pub fn boundary(
                 amplitude_dependent: false,
                 linear_pk_q_flutter_pa: pk.get(i).copied().flatten(),
                 linear_pk_method: pk_method.into(),
+                flutter_mode: None,
+                tracked_modes: Vec::new(),
+                flutter_crossings: Vec::new(),
                 flight: FlightColumns::default(),
                 runs: Vec::new(),
             };
@@ -286,13 +315,18 @@ pub fn boundary(
                 SearchStatus::Converged(fp) => {
                     e.status = "converged".into();
                     e.q_flutter_pa = Some(fp.q_flutter_pa);
-                    e.flight = flight_columns(case, omega_rad_s, o.mach, fp.q_flutter_pa, fp.frequency_hz)?;
+                    // Q_f is the search's; the frequency is the flutter mode's.
+                    let named = name_flutter_mode(&tracked, fp, zeta_boundary);
+                    let f_hz = named.frequency_hz.or(fp.frequency_hz);
+                    e.flutter_mode = named.flutter_mode;
+                    e.flutter_crossings = named.crossings;
+                    e.flight = flight_columns(case, omega_rad_s, o.mach, fp.q_flutter_pa, f_hz)?;
                     // The case's velocity, or the matched point's.
                     let v = v.or(e.flight.flutter_true_airspeed_m_s).unwrap_or(f64::NAN);
                     e.velocity_m_s = Some(v);
                     e.density_kg_m3 = Some(2.0 * fp.q_flutter_pa / (v * v));
-                    e.frequency_hz = fp.frequency_hz;
-                    e.reduced_frequency = fp.frequency_hz.map(|f| 2.0 * std::f64::consts::PI * f * b_ref / v);
+                    e.frequency_hz = f_hz;
+                    e.reduced_frequency = f_hz.map(|f| 2.0 * std::f64::consts::PI * f * b_ref / v);
                     e.critical_mode = fp.critical_mode;
                     e.q_bracket_pa = Some([fp.q_stable_pa, fp.q_unstable_pa]);
                     e.mode_switch = fp.mode_switch;
@@ -301,9 +335,11 @@ pub fn boundary(
                         .iter()
                         .filter(|r| r.q_pa == fp.q_stable_pa || r.q_pa == fp.q_unstable_pa)
                         .any(|r| r.amplitude_dependent);
+                    let mut notes = named.notes;
                     if fp.diverged_end {
-                        e.note = Some("the unstable end of the bracket diverged: Q_f is bracketed, not interpolated".into());
+                        notes.insert(0, "the unstable end of the bracket diverged: Q_f is bracketed, not interpolated".into());
                     }
+                    e.note = (!notes.is_empty()).then(|| notes.join("; "));
                 }
                 SearchStatus::NoFlutterInRange { q_max_pa, zeta_at_max } => {
                     e.status = "no-flutter-in-range".into();
@@ -334,6 +370,13 @@ pub fn boundary(
                     e.status = "searching".into();
                 }
             }
+            if !matches!(o.search.status(), SearchStatus::Converged(_)) {
+                e.flutter_crossings = flutter_analysis::modes::crossings(&tracked, zeta_boundary)
+                    .into_iter()
+                    .filter(|c| c.destabilising)
+                    .collect();
+            }
+            e.tracked_modes = tracked;
             e.runs = runs;
             Ok(e)
         })
@@ -480,7 +523,7 @@ type Column = fn(&FlightColumns) -> Option<f64>;
 /// `boundary.csv`.
 pub fn boundary_csv(b: &Boundary) -> String {
     let mut s = format!("# {}\n", DAMPING_CONVENTION);
-    s.push_str("mach,status,q_flutter_pa,velocity_m_s,density_kg_m3,frequency_hz,reduced_frequency,critical_mode,q_stable_pa,q_unstable_pa,linear_pk_q_flutter_pa,runs,amplitude_dependent,mode_switch,diverged_end");
+    s.push_str("mach,status,q_flutter_pa,velocity_m_s,density_kg_m3,frequency_hz,reduced_frequency,critical_mode,q_stable_pa,q_unstable_pa,linear_pk_q_flutter_pa,runs,amplitude_dependent,mode_switch,diverged_end,flutter_mode,tracked_modes");
     // The flight columns follow only where a case has them (existing columns unchanged).
     let has = |f: Column| b.boundary.iter().any(|e| f(&e.flight).is_some());
     let extra: Vec<(&str, Column)> = vec![
@@ -507,7 +550,7 @@ pub fn boundary_csv(b: &Boundary) -> String {
     let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
     for e in &b.boundary {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             e.mach,
             e.status,
             opt(e.q_flutter_pa),
@@ -524,13 +567,40 @@ pub fn boundary_csv(b: &Boundary) -> String {
             e.runs.len(),
             e.amplitude_dependent,
             e.mode_switch,
-            e.diverged_end
+            e.diverged_end,
+            e.flutter_mode.map(|m| m.to_string()).unwrap_or_default(),
+            e.tracked_modes.len()
         ));
         for (_, f) in &extra {
             s.push(',');
             s.push_str(&opt(f(&e.flight)));
         }
         s.push('\n');
+    }
+    s
+}
+
+/// `boundary-modes.csv`: every tracked mode at every run where it was resolved, one
+/// row each (the `tracked_modes` of boundary.json; `flutter_mode` marks the mode of
+/// the Mach number's flutter point).
+pub fn modes_csv(b: &Boundary) -> String {
+    let mut s = format!("# {}\n", DAMPING_CONVENTION);
+    s.push_str("mach,mode,flutter_mode,q_pa,frequency_hz,damping_ratio\n");
+    for e in &b.boundary {
+        for m in &e.tracked_modes {
+            for p in &m.runs {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{}",
+                    e.mach,
+                    m.mode,
+                    e.flutter_mode == Some(m.mode),
+                    p.q_pa,
+                    p.frequency_hz,
+                    p.damping_ratio
+                );
+            }
+        }
     }
     s
 }
@@ -595,6 +665,23 @@ mod tests {
             amplitude_dependent: false,
             linear_pk_q_flutter_pa: None,
             linear_pk_method: "strip".into(),
+            flutter_mode: Some(2),
+            tracked_modes: vec![TrackedMode {
+                mode: 2,
+                runs: vec![flutter_analysis::modes::ModePoint {
+                    q_pa: 10107.7,
+                    frequency_hz: 7.25,
+                    damping_ratio: -1.0 / 3.0,
+                    run: 0,
+                    pole: 0,
+                }],
+            }],
+            flutter_crossings: vec![Crossing {
+                mode: 2,
+                q_pa: 10_650.5,
+                frequency_hz: 7.5,
+                destabilising: true,
+            }],
             flight: FlightColumns {
                 flutter_altitude_m: Some(1234.5),
                 mass_ratio: Some(33.47),

@@ -47,6 +47,11 @@ fn mach_plots(
         &format!("plots/damping-mach-{:.4}.svg", o.mach),
         &damping_plot(case, o, e.q_flutter_pa),
     )?;
+    write_file(
+        out,
+        &format!("plots/vg-mach-{:.4}.svg", o.mach),
+        &vg_plot(case, o, e),
+    )?;
     // Time histories of the bracketing runs (or of every run if not converged).
     let mut picked: Vec<&(RunRecord, RunFit)> = match e.q_bracket_pa {
         Some([lo, hi]) => o
@@ -107,6 +112,79 @@ pub fn damping_plot(case: &Case, o: &MachOutcome, q_f: Option<f64>) -> String {
         .x_label("Dynamic pressure Q (kPa)")
         .y_label("Frequency (Hz)")
         .series(Series::scatter("identified modes", all_f).markers(Marker::OpenCircle));
+    match Figure::grid(2, 1, vec![pz.clone(), pf]) {
+        Ok(fig) => fig.to_svg(900, 900),
+        Err(_) => pz.to_svg(900, 500),
+    }
+}
+
+/// The V-g diagram of the time-domain runs at one Mach number: damping ratio and
+/// frequency of every tracked aeroelastic mode (`e.tracked_modes`) against Q, each mode
+/// one line through the runs where the fit resolved it, the boundary (neutral, or the
+/// damping margin's zeta = -g/2) drawn, and the flutter point marked on its mode.
+pub fn vg_plot(case: &Case, o: &MachOutcome, e: &crate::output::BoundaryEntry) -> String {
+    let zeta_boundary = o.search.config().zeta_boundary();
+    let label = |m: &flutter_analysis::modes::TrackedMode| {
+        let f0 = m.runs.first().map_or(f64::NAN, |p| p.frequency_hz);
+        let star = if e.flutter_mode == Some(m.mode) {
+            ", flutter"
+        } else {
+            ""
+        };
+        format!("mode {} ({f0:.2} Hz at first run{star})", m.mode)
+    };
+    let mut pz = Plot::new(format!(
+        "{}: V-g of the tracked modes at Mach {} (time-domain runs)",
+        case.name, o.mach
+    ))
+    .x_label("Dynamic pressure Q (kPa)")
+    .y_label("Damping ratio (positive stable)")
+    .note(DAMPING_CONVENTION_NOTE);
+    let mut pf = Plot::new("Frequency of the tracked modes")
+        .x_label("Dynamic pressure Q (kPa)")
+        .y_label("Frequency (Hz)");
+    for m in &e.tracked_modes {
+        let z: Vec<(f64, f64)> = m
+            .runs
+            .iter()
+            .map(|p| (p.q_pa / 1000.0, p.damping_ratio))
+            .collect();
+        let f: Vec<(f64, f64)> = m
+            .runs
+            .iter()
+            .map(|p| (p.q_pa / 1000.0, p.frequency_hz))
+            .collect();
+        let marker = if e.flutter_mode == Some(m.mode) {
+            Marker::Circle
+        } else {
+            Marker::OpenCircle
+        };
+        pz = pz.series(Series::line(label(m), z).markers(marker));
+        pf = pf.series(Series::line(label(m), f).markers(marker));
+    }
+    pz = if zeta_boundary == 0.0 {
+        pz.hline(0.0, "neutral")
+    } else {
+        pz.hline(0.0, "neutral").hline(
+            zeta_boundary,
+            format!("boundary g = {}", -2.0 * zeta_boundary),
+        )
+    };
+    if let Some(q) = e.q_flutter_pa {
+        let q_kpa = q / 1000.0;
+        let name = match e.flutter_mode {
+            Some(m) => format!("flutter point (mode {m})"),
+            None => "flutter point".to_string(),
+        };
+        pz = pz.vline(q_kpa, "Q_f").series(
+            Series::scatter(name.clone(), [(q_kpa, zeta_boundary)]).markers(Marker::Diamond),
+        );
+        if let Some(f) = e.frequency_hz {
+            pf = pf
+                .vline(q_kpa, "Q_f")
+                .series(Series::scatter(name, [(q_kpa, f)]).markers(Marker::Diamond));
+        }
+    }
     match Figure::grid(2, 1, vec![pz.clone(), pf]) {
         Ok(fig) => fig.to_svg(900, 900),
         Err(_) => pz.to_svg(900, 500),

@@ -20,6 +20,7 @@ impl Case {
         let modes = self.structure.mode_count();
         check_flow(&self.flow)?;
         check_sweep(&self.sweep)?;
+        check_search(&self.search)?;
         check_run(&self.run, modes)?;
         check_tsd(&self.tsd)?;
         if let Some(e) = &self.flight.envelope {
@@ -384,6 +385,16 @@ fn check_sweep(s: &SweepPlan) -> VResult {
         s.max_runs_per_mach,
         2,
         limits::MAX_RUNS_PER_MACH,
+    )
+}
+
+fn check_search(s: &SearchPlan) -> VResult {
+    range(
+        "search.damping_margin_g",
+        s.damping_margin_g,
+        -0.2,
+        0.2,
+        "damping margin g = -2 damping_ratio (NASTRAN sign), dimensionless",
     )
 }
 

@@ -155,6 +155,24 @@ pub struct Case {
     pub tsd: TsdPlan,
     /// How results are quoted in flight terms (`[envelope]`, `[speed_index]`).
     pub flight: FlightPlan,
+    /// How the boundary is read from the runs (`[search]`). Not serialised: it does
+    /// not change a run (a worker never reads it), so it stays out of the case's
+    /// content hash, and the runs of a sweep at one margin replay into a sweep at
+    /// another (the runs are the same; only the search's boundary moves).
+    #[serde(skip)]
+    pub search: SearchPlan,
+}
+
+/// `[search]`: how the flutter boundary is read from the runs.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SearchPlan {
+    /// Damping margin in NASTRAN's structural-damping sign, `g = -2 zeta`
+    /// (dimensionless; default 0): the boundary is where the least-damped mode reaches
+    /// `g = damping_margin_g`, i.e. damping ratio `zeta = -damping_margin_g / 2`.
+    /// Positive credits structural damping (a V-g boundary at g = 0.03 lies past the
+    /// g = 0 one); negative demands a stability margin (g = -0.03: every mode keeps
+    /// zeta >= 0.015 below the boundary). Within [-0.2, 0.2].
+    pub damping_margin_g: f64,
 }
 
 /// A straight-tapered wing half: leading edge a straight line from the root leading

@@ -22,6 +22,13 @@ struct RawCase {
     tsd: Option<RawTsd>,
     envelope: Option<RawEnvelope>,
     speed_index: Option<RawSpeedIndex>,
+    search: Option<RawSearch>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSearch {
+    damping_margin_g: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -251,6 +258,13 @@ impl Case {
                 .map(|r| parse_speed_index(&cx, r, &planform))
                 .transpose()?,
         };
+        let search = SearchPlan {
+            damping_margin_g: raw
+                .search
+                .unwrap_or_default()
+                .damping_margin_g
+                .unwrap_or(0.0),
+        };
         let case = Case {
             name,
             planform,
@@ -261,6 +275,7 @@ impl Case {
             run,
             tsd,
             flight,
+            search,
         };
         case.check().map_err(|e| cx.refused(e))?;
         Ok(case)

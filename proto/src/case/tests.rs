@@ -568,3 +568,25 @@ fn structure_fields_of_the_wrong_type_are_named() {
     let e = parse(&edit("structure", "kind", "")).unwrap_err();
     assert_eq!(e.field(), Some("structure.kind"), "{e}");
 }
+
+/// `[search] damping_margin_g`: default 0, read when given, refused outside
+/// [-0.2, 0.2] or non-finite with an error naming the field, and kept out of the
+/// case's content hash (it changes no run).
+#[test]
+fn search_damping_margin() {
+    let plain = parse(GOLAND).unwrap();
+    assert_eq!(plain.search.damping_margin_g, 0.0);
+    let with = |g: &str| format!("{GOLAND}\n[search]\ndamping_margin_g = {g}\n");
+    let c = parse(&with("0.03")).unwrap();
+    assert_eq!(c.search.damping_margin_g, 0.03);
+    assert_eq!(c.content_hash(), plain.content_hash());
+    assert_eq!(
+        parse(&with("-0.03")).unwrap().search.damping_margin_g,
+        -0.03
+    );
+    for bad in ["0.5", "-0.25", "nan", "inf"] {
+        assert_field_error(&with(bad), "search.damping_margin_g");
+    }
+    let e = parse(&format!("{GOLAND}\n[search]\nmargin_g = 0.03\n")).unwrap_err();
+    assert!(e.to_string().contains("margin_g"), "{e}");
+}
