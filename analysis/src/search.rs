@@ -116,15 +116,15 @@ impl SearchConfig {
         }
     }
     /// `zeta` measured from the boundary (unchanged, bit for bit, without a margin).
-    fn from_boundary(&self, zeta: f64) -> f64 {
+    fn relative_to_boundary(&self, zeta: f64) -> f64 {
         if self.damping_margin_g == 0.0 {
             zeta
         } else {
             zeta + 0.5 * self.damping_margin_g
         }
     }
-    /// The inverse of [`SearchConfig::from_boundary`].
-    fn to_damping(&self, z: f64) -> f64 {
+    /// The inverse of [`SearchConfig::relative_to_boundary`].
+    fn damping_from_relative(&self, z: f64) -> f64 {
         if self.damping_margin_g == 0.0 {
             z
         } else {
@@ -418,7 +418,7 @@ impl MachSearch {
             .filter_map(|r| {
                 r.evaluation
                     .zeta()
-                    .map(|z| (r.q_pa, self.cfg.from_boundary(z), r))
+                    .map(|z| (r.q_pa, self.cfg.relative_to_boundary(z), r))
             })
             .collect();
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -593,7 +593,7 @@ impl MachSearch {
             if q_hi >= self.cfg.q_max_pa * (1.0 - 1e-12) {
                 return self.finish(SearchStatus::NoFlutterInRange {
                     q_max_pa: self.cfg.q_max_pa,
-                    zeta_at_max: self.cfg.to_damping(z_hi),
+                    zeta_at_max: self.cfg.damping_from_relative(z_hi),
                 });
             }
             let ceiling = (q_hi * EXTRAPOLATE_MAX).min(self.cfg.q_max_pa);
@@ -788,9 +788,9 @@ impl MachSearch {
             frequency_hz,
             critical_mode: m_hi.or(m_lo),
             q_stable_pa: ql,
-            zeta_stable: self.cfg.to_damping(zl),
+            zeta_stable: self.cfg.damping_from_relative(zl),
             q_unstable_pa: qh,
-            zeta_unstable: self.cfg.to_damping(zh),
+            zeta_unstable: self.cfg.damping_from_relative(zh),
             mode_switch: m_lo.is_some() && m_hi.is_some() && m_lo != m_hi,
             diverged_end,
         }
