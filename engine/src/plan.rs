@@ -76,11 +76,13 @@ pub fn run_spec(
     aero: AeroModel,
 ) -> Result<RunSpec, PlanError> {
     // Each method's Mach range is stated once, in `flutter_proto::limits::MachRange`.
-    aero.mach_range().check(mach).map_err(|reason| PlanError::Mach {
-        mach,
-        aero: aero.name(),
-        reason,
-    })?;
+    aero.mach_range()
+        .check(mach)
+        .map_err(|reason| PlanError::Mach {
+            mach,
+            aero: aero.name(),
+            reason,
+        })?;
     let v = flight_condition(case, mach, q_pa)?.velocity_m_s;
     let n = model.mode_count();
     let run = &case.run;

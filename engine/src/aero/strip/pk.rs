@@ -180,6 +180,26 @@ pub struct PkSolver<'a, A: PkAero + ?Sized = StripModel> {
     opts: PkOptions,
     qbar: DMatrix<C64>,
     eig: EigWorkspace,
+    /// The first-order matrix of the last [`PkSolver::eigenvalues`] call (column-major,
+    /// kept because the eigenvalue solve destroys its copy): the eigenvectors are
+    /// computed from it by inverse iteration.
+    system: Vec<C64>,
+}
+
+/// Modal assurance criterion `|x^H y|^2 / (|x|^2 |y|^2)` of two complex vectors, in
+/// [0, 1]; 0 if either is zero.
+pub fn mac_complex(x: &[C64], y: &[C64]) -> f64 {
+    let (mut dot, mut nx, mut ny) = (C64::new(0.0, 0.0), 0.0, 0.0);
+    for (a, b) in x.iter().zip(y) {
+        dot += a.conj() * b;
+        nx += a.norm_sqr();
+        ny += b.norm_sqr();
+    }
+    if nx == 0.0 || ny == 0.0 {
+        0.0
+    } else {
+        (dot.norm_sqr() / (nx * ny)).clamp(0.0, 1.0)
+    }
 }
 
 impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
@@ -201,6 +221,7 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
             opts: opts.clone(),
             qbar: DMatrix::zeros(n, n),
             eig: EigWorkspace::new(2 * n),
+            system: vec![C64::new(0.0, 0.0); 4 * n * n],
         })
     }
 
@@ -236,12 +257,57 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
                 a[(n + i) + nn * (n + j)] = C64::new(-minv * gij, 0.0);
             }
         }
+        self.system.copy_from_slice(a);
         self.eig.solve().map_err(|_| StripError::Eigen(nn))?;
         Ok(())
     }
 
+    /// The modal part (the n displacement components of the state `[q; q']`) of the
+    /// eigenvector of the last first-order matrix for its eigenvalue `lambda`: two steps
+    /// of inverse iteration with the shift `lambda (1 + 1e-10)` (zeros if the shifted
+    /// matrix is singular to working precision).
+    fn eigenvector(&self, lambda: C64) -> Vec<C64> {
+        let nn = 2 * self.strip.mode_count();
+        let mut m = DMatrix::from_column_slice(nn, nn, &self.system);
+        let shift = lambda * (1.0 + 1e-10) + C64::new(1e-12, 1e-12);
+        for i in 0..nn {
+            m[(i, i)] -= shift;
+        }
+        let lu = m.lu();
+        let mut x = nalgebra::DVector::from_element(nn, C64::new(1.0, 0.0));
+        for _ in 0..2 {
+            let Some(y) = lu.solve(&x) else {
+                return vec![C64::new(0.0, 0.0); nn / 2];
+            };
+            let norm = y.norm();
+            if !(norm.is_finite() && norm > 0.0) {
+                return vec![C64::new(0.0, 0.0); nn / 2];
+            }
+            x = y / C64::new(norm, 0.0);
+        }
+        x.as_slice()[..nn / 2].to_vec()
+    }
+
     /// The root of one mode at dynamic pressure `q_pa`, iterated from `start`.
     pub fn solve_root(&mut self, mode: usize, q_pa: f64, start: C64) -> Result<PkRoot, StripError> {
+        self.solve_root_tracked(mode, q_pa, start, None)
+            .map(|(r, _)| r)
+    }
+
+    /// [`PkSolver::solve_root`] with the branch chosen by eigenvector continuity: with
+    /// `shape` (the branch's modal eigenvector at the previous point), the first
+    /// iteration takes the eigenvalue whose eigenvector is most like it (MAC), weighed
+    /// by its distance from `start` (`exp(-(|p - start| / (0.5 |start|))^2 / 2)`, so
+    /// that of two equally similar vectors the nearer root is taken); later iterations,
+    /// and every iteration without `shape`, take the root nearest the current estimate.
+    /// Returns the root and its modal eigenvector (for the next point).
+    pub fn solve_root_tracked(
+        &mut self,
+        mode: usize,
+        q_pa: f64,
+        start: C64,
+        shape: Option<&[C64]>,
+    ) -> Result<(PkRoot, Vec<C64>), StripError> {
         let b_over_u = self.strip.b_ref_m() / self.velocity;
         let kmin = self.opts.k_min;
         let mut target = start;
@@ -255,16 +321,37 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
         for it in 0..self.opts.max_iterations {
             iterations = it + 1;
             self.eigenvalues(k, q_pa)?;
-            // Root in the upper half plane nearest the current estimate.
-            let mut best = f64::INFINITY;
-            for &z in self.eig.values() {
-                if z.im < -1e-12 * z.norm() {
-                    continue;
+            match shape.filter(|_| it == 0) {
+                // The root in the upper half plane whose eigenvector continues `shape`.
+                Some(shape) => {
+                    let scale = (0.5 * target.norm()).max(f64::MIN_POSITIVE);
+                    let mut best = f64::NEG_INFINITY;
+                    let values: Vec<C64> = self.eig.values().to_vec();
+                    for z in values {
+                        if z.im < -1e-12 * z.norm() {
+                            continue;
+                        }
+                        let d = (z - target).norm() / scale;
+                        let score = mac_complex(shape, &self.eigenvector(z)) * (-0.5 * d * d).exp();
+                        if score > best {
+                            best = score;
+                            p = z;
+                        }
+                    }
                 }
-                let d = (z - target).norm();
-                if d < best {
-                    best = d;
-                    p = z;
+                // Root in the upper half plane nearest the current estimate.
+                None => {
+                    let mut best = f64::INFINITY;
+                    for &z in self.eig.values() {
+                        if z.im < -1e-12 * z.norm() {
+                            continue;
+                        }
+                        let d = (z - target).norm();
+                        if d < best {
+                            best = d;
+                            p = z;
+                        }
+                    }
                 }
             }
             target = p;
@@ -289,7 +376,8 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
             k = k_next.max(kmin);
         }
         let norm = p.norm();
-        Ok(PkRoot {
+        let vector = self.eigenvector(p);
+        let root = PkRoot {
             mode,
             p,
             frequency_hz: p.im / (2.0 * PI),
@@ -302,7 +390,8 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
             reduced_frequency: p.im * b_over_u,
             converged,
             iterations,
-        })
+        };
+        Ok((root, vector))
     }
 
     /// All roots at `q_pa`, each started from `starts[mode]`.
@@ -320,10 +409,39 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
         }
     }
 
-    /// Roots at each dynamic pressure of `q_values`, tracked by continuity (each point
-    /// starts from the previous one; the first is reached from Q = 0 in 4 steps).
+    /// Every branch at `q_pa`, each started from `starts[mode]` and continued by
+    /// eigenvector continuity from `shapes[mode]` (updated to the new eigenvectors).
+    fn solve_all_tracked(
+        &mut self,
+        q_pa: f64,
+        starts: &[C64],
+        shapes: &mut [Vec<C64>],
+    ) -> Result<Vec<PkRoot>, StripError> {
+        (0..starts.len())
+            .map(|j| {
+                let (r, v) = self.solve_root_tracked(j, q_pa, starts[j], Some(&shapes[j]))?;
+                shapes[j] = v;
+                Ok(r)
+            })
+            .collect()
+    }
+
+    /// Roots at each dynamic pressure of `q_values`, each branch tracked by continuity
+    /// of its eigenvector (MAC against the previous point's, weighed by the distance of
+    /// the root from the previous one; [`PkSolver::solve_root_tracked`]), not by sorting
+    /// frequencies, so branches that cross in frequency keep their identity. Each point
+    /// starts from the previous one; the first is reached from Q = 0 in 4 steps; the
+    /// branches start from the structural modes (unit vectors).
     pub fn sweep(&mut self, q_values: &[f64]) -> Result<Vec<PkPoint>, StripError> {
         let mut starts = self.natural_roots();
+        let n = starts.len();
+        let mut shapes: Vec<Vec<C64>> = (0..n)
+            .map(|j| {
+                (0..n)
+                    .map(|i| C64::new(if i == j { 1.0 } else { 0.0 }, 0.0))
+                    .collect()
+            })
+            .collect();
         let mut points = Vec::with_capacity(q_values.len());
         for (idx, &q) in q_values.iter().enumerate() {
             if !(q.is_finite() && q >= 0.0) {
@@ -335,11 +453,11 @@ impl<'a, A: PkAero + ?Sized> PkSolver<'a, A> {
             if idx == 0 && q > 0.0 {
                 for s in 1..4 {
                     let qs = q * s as f64 / 4.0;
-                    let r = self.solve_all(qs, &starts)?;
+                    let r = self.solve_all_tracked(qs, &starts, &mut shapes)?;
                     starts = r.iter().map(|r| r.p).collect();
                 }
             }
-            let roots = self.solve_all(q, &starts)?;
+            let roots = self.solve_all_tracked(q, &starts, &mut shapes)?;
             starts = roots.iter().map(|r| r.p).collect();
             points.push(self.point(q, roots));
         }
@@ -583,6 +701,74 @@ mod tests {
     use super::super::testmodels::*;
     use super::super::TheodorsenModel;
     use super::*;
+
+    /// Two modes (10 and 12 rad/s, unit masses) whose aerodynamic stiffness moves them
+    /// towards each other and past: K_eff = [[100 + 0.01 Q, -e Q], [-e Q, 144 - 0.01 Q]]
+    /// (e = 5e-4; crossing near Q = 2200 Pa), light aerodynamic damping (Qbar_I = d k,
+    /// d = -0.002 and -0.001, b = 1 m, U = 100 m/s).
+    struct CrossingModes {
+        m: ModalMatrices,
+    }
+    const E: f64 = 5e-4;
+    impl PkAero for CrossingModes {
+        fn mach(&self) -> f64 {
+            0.0
+        }
+        fn b_ref_m(&self) -> f64 {
+            1.0
+        }
+        fn matrices(&self) -> &ModalMatrices {
+            &self.m
+        }
+        fn qbar_into(&self, k: f64, out: &mut DMatrix<C64>) {
+            out[(0, 0)] = C64::new(-0.01, -0.002 * k);
+            out[(1, 1)] = C64::new(0.01, -0.001 * k);
+            out[(0, 1)] = C64::new(E, 0.0);
+            out[(1, 0)] = C64::new(E, 0.0);
+        }
+    }
+
+    /// Q steps 0, 1000, 3400 Pa: the branches swap frequencies between the last two
+    /// (10.49/11.58 rad/s -> 11.58/10.49), so the root nearest the previous one is the
+    /// other branch's. Tracked by eigenvector, branch 0 (structural mode 1) must be the
+    /// upper root at 3400 Pa: the square roots of the eigenvalues of the undamped K_eff
+    /// (closed form for a symmetric 2 x 2), within 0.5 % (the aerodynamic damping, zeta
+    /// < 0.005, moves them by less), and the nearest-root rule is shown to swap them.
+    #[test]
+    fn branches_crossing_in_frequency_keep_their_identity() {
+        let aero = CrossingModes {
+            m: ModalMatrices {
+                mass: vec![1.0, 1.0],
+                stiffness: vec![100.0, 144.0],
+                damping: vec![0.0, 0.0],
+                omega_rad_s: vec![10.0, 12.0],
+            },
+        };
+        let mut solver = PkSolver::new(&aero, 100.0, &PkOptions::default()).unwrap();
+        let pts = solver.sweep(&[0.0, 1000.0, 3400.0]).unwrap();
+        let undamped = |q: f64| {
+            let (a, d, b) = (100.0 + 0.01 * q, 144.0 - 0.01 * q, -E * q);
+            let mid = 0.5 * (a + d);
+            let r = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+            ((mid - r).sqrt(), (mid + r).sqrt())
+        };
+        let (lo, hi) = undamped(1000.0);
+        let w = |p: &PkPoint, j: usize| p.roots[j].p.im;
+        assert!((w(&pts[1], 0) / lo - 1.0).abs() < 5e-3, "{:?}", pts[1]);
+        assert!((w(&pts[1], 1) / hi - 1.0).abs() < 5e-3, "{:?}", pts[1]);
+        let (lo, hi) = undamped(3400.0);
+        assert!((w(&pts[2], 0) / hi - 1.0).abs() < 5e-3, "{:?}", pts[2]);
+        assert!((w(&pts[2], 1) / lo - 1.0).abs() < 5e-3, "{:?}", pts[2]);
+        for r in &pts[2].roots {
+            assert!(
+                r.converged && r.damping_ratio > 0.0 && r.damping_ratio < 0.005,
+                "{r:?}"
+            );
+        }
+        // The nearest-root rule from the same start takes the other branch.
+        let near = solver.solve_root(0, 3400.0, pts[1].roots[0].p).unwrap();
+        assert!((near.p.im / lo - 1.0).abs() < 5e-3, "{near:?}");
+    }
 
     #[test]
     fn brent_finds_roots() {
