@@ -707,6 +707,148 @@ mod tests {
     use flutter_engine::atmosphere;
     use std::path::Path;
 
+    /// The tracked modes through the sweep's outputs: hand-made fits of two modes, a
+    /// 10.9 Hz flutter mode whose damping ratio falls through 0 at 14 kPa and a 98 Hz
+    /// mode at a constant 0.0144 (the least damped below ~9.0 kPa), each run told to a
+    /// real `MachSearch` as `evaluate_run` tells it (its least-damped pole).
+    /// boundary.json names the flutter mode, its frequency is that mode's at Q_f
+    /// (within 0.5 %), both modes are tracked through every run, boundary-modes.csv has
+    /// a row per point, the V-g plot marks the flutter point and the F06 time-domain
+    /// subcase has one POINT per tracked mode with a row per run. (The mode switch
+    /// inside a bracket is `flutter_analysis::modes`' test.)
+    #[test]
+    fn the_boundary_names_the_flutter_mode_and_tracks_every_mode() {
+        use flutter_analysis::identify::{Identification, Pole, DAMPING_CONVENTION};
+        use flutter_analysis::search::{MachSearch, SearchConfig};
+        use flutter_proto::{AeroModel, RunSpec};
+        let pole = |f: f64, z: f64, shape: Vec<(f64, f64)>| Pole {
+            frequency_hz: f,
+            damping_ratio: z,
+            growth_rate_1_s: -z * 2.0 * std::f64::consts::PI * f,
+            damping_ratio_spread: 0.0,
+            frequency_hz_spread: 0.0,
+            refits_run: 0,
+            refits_matched: 0,
+            shape,
+            participation: 0.5,
+            energy_share: 0.5,
+        };
+        let fit_at = |q: f64| {
+            let poles = vec![
+                pole(
+                    10.9 - 1e-5 * (q - 10_000.0),
+                    0.04 * (1.0 - q / 14_000.0),
+                    vec![(1.0, 0.0), (0.5, 0.2), (0.0, 0.0)],
+                ),
+                pole(
+                    98.0 + 1e-4 * (q - 10_000.0),
+                    0.0144,
+                    vec![(0.0, 0.0), (0.1, 0.0), (1.0, 0.3)],
+                ),
+            ];
+            let crit = poles
+                .iter()
+                .min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio))
+                .unwrap();
+            RunFit {
+                evaluation: Evaluation::Damped {
+                    damping_ratio: crit.damping_ratio,
+                    frequency_hz: crit.frequency_hz,
+                    mode: 0,
+                },
+                identification: Some(Identification {
+                    convention: DAMPING_CONVENTION.into(),
+                    poles,
+                    aperiodic: vec![],
+                    residual_rel: 0.0,
+                    order: 4,
+                    pencil: 100,
+                    samples_used: 300,
+                    decimation: 1,
+                    dt_used_s: 1e-3,
+                    t_start_s: 0.0,
+                    channel_scales: vec![1.0; 3],
+                    singular_values_rel: vec![],
+                    split: None,
+                }),
+                log_decrement: None,
+                dominant_channel: Some(0),
+                error: None,
+            }
+        };
+        let mut search = MachSearch::new(SearchConfig {
+            q_min_pa: 5_000.0,
+            q_max_pa: 30_000.0,
+            rel_tolerance: 0.01,
+            max_runs: 16,
+            hint_q_pa: Some(12_000.0),
+            damping_margin_g: 0.0,
+        })
+        .unwrap();
+        let mut runs = Vec::new();
+        for _ in 0..20 {
+            let p = search.pending();
+            if p.is_empty() {
+                break;
+            }
+            for q in p {
+                let spec = RunSpec {
+                    mach: 0.3,
+                    q_pa: q,
+                    velocity_m_s: 168.0,
+                    aero: AeroModel::Tsd,
+                    initial_q: vec![0.01],
+                    initial_qdot: vec![0.0],
+                    steps: 100,
+                    dt_s: 1e-3,
+                    sample_stride: 1,
+                    early_stop: None,
+                };
+                let fit = fit_at(q);
+                search.record(q, fit.evaluation.clone());
+                runs.push((RunRecord::new(runs.len() as u64 + 1, spec, "test"), fit));
+            }
+        }
+        let SearchStatus::Converged(fp) = search.status().clone() else {
+            panic!("{:?}", search.status());
+        };
+        assert!((fp.q_flutter_pa - 14_000.0).abs() < 140.0, "{fp:?}");
+        let o = MachOutcome {
+            mach: 0.3,
+            velocity_m_s: Some(168.0),
+            search,
+            runs,
+        };
+        let c = case("goland.toml", |t| t);
+        let b = boundary(&c, "tsd", std::slice::from_ref(&o), &[None], "dlm", &[]).unwrap();
+        let e = &b.boundary[0];
+        assert_eq!(e.tracked_modes.len(), 2, "{:?}", e.tracked_modes);
+        assert!(e.tracked_modes.iter().all(|m| m.runs.len() == o.runs.len()));
+        let flutter = e
+            .tracked_modes
+            .iter()
+            .find(|m| m.runs[0].frequency_hz < 20.0)
+            .unwrap();
+        assert_eq!(e.flutter_mode, Some(flutter.mode));
+        let f = e.frequency_hz.unwrap();
+        let want = 10.9 - 1e-5 * (fp.q_flutter_pa - 10_000.0);
+        assert!(
+            (f - want).abs() < 0.005 * want,
+            "{f} Hz, want {want} Hz ({fp:?})"
+        );
+        assert_eq!(e.flutter_crossings.len(), 1, "{:?}", e.flutter_crossings);
+        let csv = modes_csv(&b);
+        assert_eq!(csv.lines().count(), 2 + 2 * o.runs.len(), "{csv}");
+        assert!(boundary_csv(&b).contains(",diverged_end,flutter_mode,tracked_modes"));
+        let svg = crate::plots::vg_plot(&c, &o, e);
+        assert!(
+            svg.contains("<svg") && svg.contains(&format!("flutter point (mode {})", flutter.mode))
+        );
+        let f06 = crate::f06_out::time_domain_summary("goland", "TSD", 1, 0.9144, &o).unwrap();
+        assert_eq!(f06.points.len(), 2);
+        assert!(f06.points.iter().all(|p| p.rows.len() == o.runs.len()));
+    }
+
     fn case(file: &str, edit: impl Fn(String) -> String) -> Case {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases");
         let text = edit(std::fs::read_to_string(dir.join(file)).unwrap());
