@@ -4,6 +4,7 @@
 use crate::driver::MachOutcome;
 use anyhow::{Context, Result};
 use flutter_analysis::evaluate::RunFit;
+use flutter_analysis::modes::{name_flutter_mode, track_fits, Crossing, TrackedMode};
 use flutter_analysis::search::{Evaluation, SearchStatus};
 use flutter_proto::{Case, RunOutcome, RunRecord};
 use serde::{Deserialize, Serialize};
@@ -79,6 +80,19 @@ pub struct BoundaryEntry {
     /// Method of `linear_pk_q_flutter_pa`: "strip" (Theodorsen strip theory,
     /// Prandtl-Glauert) or "dlm" (doublet lattice).
     pub linear_pk_method: String,
+    /// The tracked aeroelastic mode that crosses the boundary inside the bracket
+    /// (numbered as in `tracked_modes`), whose frequency `frequency_hz` is.
+    #[serde(default)]
+    pub flutter_mode: Option<usize>,
+    /// Every aeroelastic mode tracked across this Mach number's runs
+    /// ([`flutter_analysis::modes`]): its number and, at each run where the fit resolved
+    /// it, Q (Pa), frequency (Hz) and damping ratio (positive stable).
+    #[serde(default)]
+    pub tracked_modes: Vec<TrackedMode>,
+    /// Every destabilising crossing of the boundary by a tracked mode in the runs'
+    /// range, ascending Q (two where two modes cross).
+    #[serde(default)]
+    pub flutter_crossings: Vec<Crossing>,
     /// Flight conditions of the flutter point ([`FlightColumns`]).
     #[serde(flatten)]
     pub flight: FlightColumns,
@@ -244,6 +258,16 @@ fn summarize_run(mach: f64, rec: &RunRecord, fit: &RunFit) -> RunSummary {
     }
 }
 
+/// The aeroelastic modes tracked across a Mach number's runs
+/// ([`flutter_analysis::modes::track_modes`]), the runs taken in the order they were
+/// proposed (by job id), so that the result does not depend on the order in which they
+/// finished.
+pub fn tracked_modes(o: &MachOutcome) -> Vec<TrackedMode> {
+    let mut runs: Vec<&(RunRecord, RunFit)> = o.runs.iter().collect();
+    runs.sort_by_key(|(r, _)| r.job_id);
+    track_fits(runs.into_iter().map(|(r, f)| (r.spec.q_pa, f)))
+}
+
 /// Builds the boundary table from the finished searches; `pk` is the linear p-k flutter
 /// Q per Mach number by the method named `pk_method`; `omega_rad_s` are the
 /// structure's natural frequencies (the speed index's reference torsion mode).
@@ -263,6 +287,8 @@ pub fn boundary(
             let mut runs: Vec<RunSummary> = o.runs.iter().map(|(r, f)| summarize_run(o.mach, r, f)).collect();
             runs.sort_by(|a, b| a.q_pa.total_cmp(&b.q_pa));
             let v = o.velocity_m_s;
+            let tracked = tracked_modes(o);
+            let zeta_boundary = o.search.config().zeta_boundary();
             let mut e = BoundaryEntry {
                 mach: o.mach,
                 status: String::new(),
@@ -279,6 +305,9 @@ pub fn boundary(
                 amplitude_dependent: false,
                 linear_pk_q_flutter_pa: pk.get(i).copied().flatten(),
                 linear_pk_method: pk_method.into(),
+                flutter_mode: None,
+                tracked_modes: Vec::new(),
+                flutter_crossings: Vec::new(),
                 flight: FlightColumns::default(),
                 runs: Vec::new(),
             };
@@ -286,13 +315,18 @@ pub fn boundary(
                 SearchStatus::Converged(fp) => {
                     e.status = "converged".into();
                     e.q_flutter_pa = Some(fp.q_flutter_pa);
-                    e.flight = flight_columns(case, omega_rad_s, o.mach, fp.q_flutter_pa, fp.frequency_hz)?;
+                    // Q_f is the search's; the frequency is the flutter mode's.
+                    let named = name_flutter_mode(&tracked, fp, zeta_boundary);
+                    let f_hz = named.frequency_hz.or(fp.frequency_hz);
+                    e.flutter_mode = named.flutter_mode;
+                    e.flutter_crossings = named.crossings;
+                    e.flight = flight_columns(case, omega_rad_s, o.mach, fp.q_flutter_pa, f_hz)?;
                     // The case's velocity, or the matched point's.
                     let v = v.or(e.flight.flutter_true_airspeed_m_s).unwrap_or(f64::NAN);
                     e.velocity_m_s = Some(v);
                     e.density_kg_m3 = Some(2.0 * fp.q_flutter_pa / (v * v));
-                    e.frequency_hz = fp.frequency_hz;
-                    e.reduced_frequency = fp.frequency_hz.map(|f| 2.0 * std::f64::consts::PI * f * b_ref / v);
+                    e.frequency_hz = f_hz;
+                    e.reduced_frequency = f_hz.map(|f| 2.0 * std::f64::consts::PI * f * b_ref / v);
                     e.critical_mode = fp.critical_mode;
                     e.q_bracket_pa = Some([fp.q_stable_pa, fp.q_unstable_pa]);
                     e.mode_switch = fp.mode_switch;
@@ -301,9 +335,11 @@ pub fn boundary(
                         .iter()
                         .filter(|r| r.q_pa == fp.q_stable_pa || r.q_pa == fp.q_unstable_pa)
                         .any(|r| r.amplitude_dependent);
+                    let mut notes = named.notes;
                     if fp.diverged_end {
-                        e.note = Some("the unstable end of the bracket diverged: Q_f is bracketed, not interpolated".into());
+                        notes.insert(0, "the unstable end of the bracket diverged: Q_f is bracketed, not interpolated".into());
                     }
+                    e.note = (!notes.is_empty()).then(|| notes.join("; "));
                 }
                 SearchStatus::NoFlutterInRange { q_max_pa, zeta_at_max } => {
                     e.status = "no-flutter-in-range".into();
@@ -334,6 +370,13 @@ pub fn boundary(
                     e.status = "searching".into();
                 }
             }
+            if !matches!(o.search.status(), SearchStatus::Converged(_)) {
+                e.flutter_crossings = flutter_analysis::modes::crossings(&tracked, zeta_boundary)
+                    .into_iter()
+                    .filter(|c| c.destabilising)
+                    .collect();
+            }
+            e.tracked_modes = tracked;
             e.runs = runs;
             Ok(e)
         })
@@ -480,7 +523,7 @@ type Column = fn(&FlightColumns) -> Option<f64>;
 /// `boundary.csv`.
 pub fn boundary_csv(b: &Boundary) -> String {
     let mut s = format!("# {}\n", DAMPING_CONVENTION);
-    s.push_str("mach,status,q_flutter_pa,velocity_m_s,density_kg_m3,frequency_hz,reduced_frequency,critical_mode,q_stable_pa,q_unstable_pa,linear_pk_q_flutter_pa,runs,amplitude_dependent,mode_switch,diverged_end");
+    s.push_str("mach,status,q_flutter_pa,velocity_m_s,density_kg_m3,frequency_hz,reduced_frequency,critical_mode,q_stable_pa,q_unstable_pa,linear_pk_q_flutter_pa,runs,amplitude_dependent,mode_switch,diverged_end,flutter_mode,tracked_modes");
     // The flight columns follow only where a case has them (existing columns unchanged).
     let has = |f: Column| b.boundary.iter().any(|e| f(&e.flight).is_some());
     let extra: Vec<(&str, Column)> = vec![
@@ -507,7 +550,7 @@ pub fn boundary_csv(b: &Boundary) -> String {
     let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
     for e in &b.boundary {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             e.mach,
             e.status,
             opt(e.q_flutter_pa),
@@ -524,13 +567,40 @@ pub fn boundary_csv(b: &Boundary) -> String {
             e.runs.len(),
             e.amplitude_dependent,
             e.mode_switch,
-            e.diverged_end
+            e.diverged_end,
+            e.flutter_mode.map(|m| m.to_string()).unwrap_or_default(),
+            e.tracked_modes.len()
         ));
         for (_, f) in &extra {
             s.push(',');
             s.push_str(&opt(f(&e.flight)));
         }
         s.push('\n');
+    }
+    s
+}
+
+/// `boundary-modes.csv`: every tracked mode at every run where it was resolved, one
+/// row each (the `tracked_modes` of boundary.json; `flutter_mode` marks the mode of
+/// the Mach number's flutter point).
+pub fn modes_csv(b: &Boundary) -> String {
+    let mut s = format!("# {}\n", DAMPING_CONVENTION);
+    s.push_str("mach,mode,flutter_mode,q_pa,frequency_hz,damping_ratio\n");
+    for e in &b.boundary {
+        for m in &e.tracked_modes {
+            for p in &m.runs {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{}",
+                    e.mach,
+                    m.mode,
+                    e.flutter_mode == Some(m.mode),
+                    p.q_pa,
+                    p.frequency_hz,
+                    p.damping_ratio
+                );
+            }
+        }
     }
     s
 }
@@ -595,6 +665,23 @@ mod tests {
             amplitude_dependent: false,
             linear_pk_q_flutter_pa: None,
             linear_pk_method: "strip".into(),
+            flutter_mode: Some(2),
+            tracked_modes: vec![TrackedMode {
+                mode: 2,
+                runs: vec![flutter_analysis::modes::ModePoint {
+                    q_pa: 10107.7,
+                    frequency_hz: 7.25,
+                    damping_ratio: -1.0 / 3.0,
+                    run: 0,
+                    pole: 0,
+                }],
+            }],
+            flutter_crossings: vec![Crossing {
+                mode: 2,
+                q_pa: 10_650.5,
+                frequency_hz: 7.5,
+                destabilising: true,
+            }],
             flight: FlightColumns {
                 flutter_altitude_m: Some(1234.5),
                 mass_ratio: Some(33.47),
@@ -619,6 +706,148 @@ mod tests {
     }
     use flutter_engine::atmosphere;
     use std::path::Path;
+
+    /// The tracked modes through the sweep's outputs: hand-made fits of two modes, a
+    /// 10.9 Hz flutter mode whose damping ratio falls through 0 at 14 kPa and a 98 Hz
+    /// mode at a constant 0.0144 (the least damped below ~9.0 kPa), each run told to a
+    /// real `MachSearch` as `evaluate_run` tells it (its least-damped pole).
+    /// boundary.json names the flutter mode, its frequency is that mode's at Q_f
+    /// (within 0.5 %), both modes are tracked through every run, boundary-modes.csv has
+    /// a row per point, the V-g plot marks the flutter point and the F06 time-domain
+    /// subcase has one POINT per tracked mode with a row per run. (The mode switch
+    /// inside a bracket is `flutter_analysis::modes`' test.)
+    #[test]
+    fn the_boundary_names_the_flutter_mode_and_tracks_every_mode() {
+        use flutter_analysis::identify::{Identification, Pole, DAMPING_CONVENTION};
+        use flutter_analysis::search::{MachSearch, SearchConfig};
+        use flutter_proto::{AeroModel, RunSpec};
+        let pole = |f: f64, z: f64, shape: Vec<(f64, f64)>| Pole {
+            frequency_hz: f,
+            damping_ratio: z,
+            growth_rate_1_s: -z * 2.0 * std::f64::consts::PI * f,
+            damping_ratio_spread: 0.0,
+            frequency_hz_spread: 0.0,
+            refits_run: 0,
+            refits_matched: 0,
+            shape,
+            participation: 0.5,
+            energy_share: 0.5,
+        };
+        let fit_at = |q: f64| {
+            let poles = vec![
+                pole(
+                    10.9 - 1e-5 * (q - 10_000.0),
+                    0.04 * (1.0 - q / 14_000.0),
+                    vec![(1.0, 0.0), (0.5, 0.2), (0.0, 0.0)],
+                ),
+                pole(
+                    98.0 + 1e-4 * (q - 10_000.0),
+                    0.0144,
+                    vec![(0.0, 0.0), (0.1, 0.0), (1.0, 0.3)],
+                ),
+            ];
+            let crit = poles
+                .iter()
+                .min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio))
+                .unwrap();
+            RunFit {
+                evaluation: Evaluation::Damped {
+                    damping_ratio: crit.damping_ratio,
+                    frequency_hz: crit.frequency_hz,
+                    mode: 0,
+                },
+                identification: Some(Identification {
+                    convention: DAMPING_CONVENTION.into(),
+                    poles,
+                    aperiodic: vec![],
+                    residual_rel: 0.0,
+                    order: 4,
+                    pencil: 100,
+                    samples_used: 300,
+                    decimation: 1,
+                    dt_used_s: 1e-3,
+                    t_start_s: 0.0,
+                    channel_scales: vec![1.0; 3],
+                    singular_values_rel: vec![],
+                    split: None,
+                }),
+                log_decrement: None,
+                dominant_channel: Some(0),
+                error: None,
+            }
+        };
+        let mut search = MachSearch::new(SearchConfig {
+            q_min_pa: 5_000.0,
+            q_max_pa: 30_000.0,
+            rel_tolerance: 0.01,
+            max_runs: 16,
+            hint_q_pa: Some(12_000.0),
+            damping_margin_g: 0.0,
+        })
+        .unwrap();
+        let mut runs = Vec::new();
+        for _ in 0..20 {
+            let p = search.pending();
+            if p.is_empty() {
+                break;
+            }
+            for q in p {
+                let spec = RunSpec {
+                    mach: 0.3,
+                    q_pa: q,
+                    velocity_m_s: 168.0,
+                    aero: AeroModel::Tsd,
+                    initial_q: vec![0.01],
+                    initial_qdot: vec![0.0],
+                    steps: 100,
+                    dt_s: 1e-3,
+                    sample_stride: 1,
+                    early_stop: None,
+                };
+                let fit = fit_at(q);
+                search.record(q, fit.evaluation.clone());
+                runs.push((RunRecord::new(runs.len() as u64 + 1, spec, "test"), fit));
+            }
+        }
+        let SearchStatus::Converged(fp) = search.status().clone() else {
+            panic!("{:?}", search.status());
+        };
+        assert!((fp.q_flutter_pa - 14_000.0).abs() < 140.0, "{fp:?}");
+        let o = MachOutcome {
+            mach: 0.3,
+            velocity_m_s: Some(168.0),
+            search,
+            runs,
+        };
+        let c = case("goland.toml", |t| t);
+        let b = boundary(&c, "tsd", std::slice::from_ref(&o), &[None], "dlm", &[]).unwrap();
+        let e = &b.boundary[0];
+        assert_eq!(e.tracked_modes.len(), 2, "{:?}", e.tracked_modes);
+        assert!(e.tracked_modes.iter().all(|m| m.runs.len() == o.runs.len()));
+        let flutter = e
+            .tracked_modes
+            .iter()
+            .find(|m| m.runs[0].frequency_hz < 20.0)
+            .unwrap();
+        assert_eq!(e.flutter_mode, Some(flutter.mode));
+        let f = e.frequency_hz.unwrap();
+        let want = 10.9 - 1e-5 * (fp.q_flutter_pa - 10_000.0);
+        assert!(
+            (f - want).abs() < 0.005 * want,
+            "{f} Hz, want {want} Hz ({fp:?})"
+        );
+        assert_eq!(e.flutter_crossings.len(), 1, "{:?}", e.flutter_crossings);
+        let csv = modes_csv(&b);
+        assert_eq!(csv.lines().count(), 2 + 2 * o.runs.len(), "{csv}");
+        assert!(boundary_csv(&b).contains(",diverged_end,flutter_mode,tracked_modes"));
+        let svg = crate::plots::vg_plot(&c, &o, e);
+        assert!(
+            svg.contains("<svg") && svg.contains(&format!("flutter point (mode {})", flutter.mode))
+        );
+        let f06 = crate::f06_out::time_domain_summary("goland", "TSD", 1, 0.9144, &o).unwrap();
+        assert_eq!(f06.points.len(), 2);
+        assert!(f06.points.iter().all(|p| p.rows.len() == o.runs.len()));
+    }
 
     fn case(file: &str, edit: impl Fn(String) -> String) -> Case {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases");
