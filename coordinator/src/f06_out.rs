@@ -5,7 +5,9 @@
 //! units, damping g = -2 zeta (negative stable), as every block's header says.
 
 use crate::driver::MachOutcome;
+use flutter_analysis::identify::critical_pole;
 use flutter_analysis::report::f06::{FlutterPoint, FlutterRow, FlutterSummary};
+use flutter_analysis::search::Evaluation;
 use flutter_engine::aero::strip::pk::PkSweep;
 use std::f64::consts::PI;
 
@@ -53,11 +55,15 @@ pub fn pk_summary(case: &str, method: &str, subcase: usize, scan: &PkSweep) -> F
     )
 }
 
-/// The time-domain runs of one Mach number, PKNL style: POINT n is tracked aeroelastic
-/// mode n ([`crate::output::tracked_modes`]), one row per run where the fit resolved it
-/// (by increasing Q, at the run's velocity and density), so that an F06 reader plots the
-/// nonlinear runs as a V-g diagram. Runs that diverged or failed carry no poles and are
-/// left out. `None` if no run has an identified mode.
+/// The time-domain runs of one Mach number, PKNL style, one row per run (by increasing
+/// Q, at the run's velocity and density; runs that diverged or failed carry no poles and
+/// are left out): POINT 1 is the least-damped identified mode of each run, the quantity
+/// the search brackets; POINTs 2, 3, ... are the tracked aeroelastic modes
+/// ([`crate::output::tracked_modes`]) that the fit resolved at every one of those runs,
+/// so that an F06 reader plots the nonlinear runs as a V-g diagram. The PKNL layout has
+/// every POINT at the same velocities, so a mode that appears or vanishes within the
+/// Mach number is not in the F06 (boundary-modes.csv has every point). `None` if no run
+/// has an identified mode.
 pub fn time_domain_summary(
     case: &str,
     method: &str,
@@ -65,46 +71,71 @@ pub fn time_domain_summary(
     b_ref_m: f64,
     o: &MachOutcome,
 ) -> Option<FlutterSummary> {
-    let modes = crate::output::tracked_modes(o);
-    let points: Vec<FlutterPoint> = modes
+    let mut runs: Vec<_> = o.runs.iter().collect();
+    runs.sort_by(|a, b| a.0.spec.q_pa.total_cmp(&b.0.spec.q_pa));
+    let row = |rec: &flutter_proto::RunRecord, zeta: f64, f_hz: f64, growth: Option<f64>| {
+        let v = rec.spec.velocity_m_s;
+        let w = 2.0 * PI * f_hz;
+        FlutterRow {
+            reduced_frequency: w * b_ref_m / v,
+            density_kg_m3: rec.spec.density_kg_m3(),
+            mach: o.mach,
+            velocity_m_s: v,
+            damping_ratio: zeta,
+            frequency_hz: f_hz,
+            eigenvalue_rad_s: growth.map(|g| (g, w)),
+        }
+    };
+    let damped: Vec<_> = runs
         .iter()
-        .map(|m| FlutterPoint {
-            rows: m
-                .runs
-                .iter()
-                .filter_map(|p| {
-                    let (rec, fit) = o.runs.iter().find(|(r, f)| {
-                        r.spec.q_pa.to_bits() == p.q_pa.to_bits()
-                            && f.identification.as_ref().is_some_and(|i| {
-                                i.poles.get(p.pole).is_some_and(|x| {
-                                    x.frequency_hz.to_bits() == p.frequency_hz.to_bits()
-                                })
-                            })
-                    })?;
-                    let pole = &fit.identification.as_ref()?.poles[p.pole];
-                    let v = rec.spec.velocity_m_s;
-                    let w = 2.0 * PI * p.frequency_hz;
-                    Some(FlutterRow {
-                        reduced_frequency: w * b_ref_m / v,
-                        density_kg_m3: rec.spec.density_kg_m3(),
-                        mach: o.mach,
-                        velocity_m_s: v,
-                        damping_ratio: p.damping_ratio,
-                        frequency_hz: p.frequency_hz,
-                        eigenvalue_rad_s: Some((pole.growth_rate_1_s, w)),
-                    })
-                })
-                .collect(),
+        .filter_map(|(rec, fit)| match fit.evaluation {
+            Evaluation::Damped {
+                damping_ratio,
+                frequency_hz,
+                ..
+            } => Some((rec, fit, damping_ratio, frequency_hz)),
+            _ => None,
         })
-        .filter(|p| !p.rows.is_empty())
         .collect();
-    if points.is_empty() {
+    if damped.is_empty() {
         return None;
+    }
+    let least_damped = FlutterPoint {
+        rows: damped
+            .iter()
+            .map(|(rec, fit, zeta, f_hz)| {
+                let growth = fit
+                    .identification
+                    .as_ref()
+                    .and_then(critical_pole)
+                    .map(|p| p.growth_rate_1_s);
+                row(rec, *zeta, *f_hz, growth)
+            })
+            .collect(),
+    };
+    let mut points = vec![least_damped];
+    for m in crate::output::tracked_modes(o) {
+        let rows: Option<Vec<FlutterRow>> = damped
+            .iter()
+            .map(|(rec, fit, _, _)| {
+                let p = m.at(rec.spec.q_pa)?;
+                let pole = fit.identification.as_ref()?.poles.get(p.pole)?;
+                Some(row(
+                    rec,
+                    p.damping_ratio,
+                    p.frequency_hz,
+                    Some(pole.growth_rate_1_s),
+                ))
+            })
+            .collect();
+        if let Some(rows) = rows {
+            points.push(FlutterPoint { rows });
+        }
     }
     Some(summary(
         case,
         format!(
-            "{case}: MACH {:.4} {method} TIME DOMAIN (POINT = TRACKED AEROELASTIC MODE)",
+            "{case}: MACH {:.4} {method} TIME DOMAIN (POINT 1 = LEAST-DAMPED MODE OF EACH RUN, POINT 2.. = TRACKED MODES)",
             o.mach
         ),
         subcase,

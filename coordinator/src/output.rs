@@ -714,7 +714,7 @@ mod tests {
     /// boundary.json names the flutter mode, its frequency is that mode's at Q_f
     /// (within 0.5 %), both modes are tracked through every run, boundary-modes.csv has
     /// a row per point, the V-g plot marks the flutter point and the F06 time-domain
-    /// subcase has one POINT per tracked mode with a row per run. (The mode switch
+    /// subcase has the least-damped mode and then one POINT per tracked mode, with a row per run. (The mode switch
     /// inside a bracket is `flutter_analysis::modes`' test.)
     #[test]
     fn the_boundary_names_the_flutter_mode_and_tracks_every_mode() {
@@ -845,7 +845,9 @@ mod tests {
             svg.contains("<svg") && svg.contains(&format!("flutter point (mode {})", flutter.mode))
         );
         let f06 = crate::f06_out::time_domain_summary("goland", "TSD", 1, 0.9144, &o).unwrap();
-        assert_eq!(f06.points.len(), 2);
+        // POINT 1: the least-damped mode of each run; then the two tracked modes, each
+        // resolved at every run.
+        assert_eq!(f06.points.len(), 3);
         assert!(f06.points.iter().all(|p| p.rows.len() == o.runs.len()));
     }
 

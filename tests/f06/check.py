@@ -73,7 +73,11 @@ def main(d):
         if td is None:
             continue
         res = td.results
-        assert res.shape == (1, len(runs), res.shape[2]), f"M {e['mach']}: {res.shape}"
+        # POINT 1: the least-damped mode of each run; POINT 2..: the tracked modes that
+        # the fit resolved at every run (the PKNL layout has every point at every run).
+        qs = [r["q_pa"] for r in runs]
+        full = [m for m in e.get("tracked_modes", []) if [p["q_pa"] for p in m["runs"]] == qs]
+        assert res.shape == (1 + len(full), len(runs), res.shape[2]), f"M {e['mach']}: {res.shape}"
         for i, r in enumerate(runs):
             w = f"sweep M {e['mach']} run Q={r['q_pa']}"
             check(w + " velocity", res[0, i, td.ivelocity], e["velocity_m_s"])
@@ -81,7 +85,14 @@ def main(d):
             check(w + " mach", res[0, i, td.imach], e["mach"])
             check(w + " damping g", res[0, i, td.idamping], -2.0 * r["damping_ratio"])
             check(w + " frequency", res[0, i, td.ifreq], r["frequency_hz"])
-        print(f"sweep M {e['mach']}: {len(runs)} time-domain runs read back")
+            for k, m in enumerate(full, start=1):
+                p = m["runs"][i]
+                check(f"{w} tracked mode {m['mode']} damping g", res[k, i, td.idamping],
+                      -2.0 * p["damping_ratio"])
+                check(f"{w} tracked mode {m['mode']} frequency", res[k, i, td.ifreq],
+                      p["frequency_hz"])
+        print(f"sweep M {e['mach']}: {len(runs)} time-domain runs and {len(full)} tracked "
+              "modes read back")
         # The sweep's DLM p-k block at M 0.5 is the scan of `flutter pk --aero dlm`.
         if abs(e["mach"] - 0.5) < 1e-12:
             dlm = resp[3 * n + 3]
