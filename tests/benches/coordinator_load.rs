@@ -183,23 +183,56 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// A finished synthetic run of `spec` (what the coordinator reassembles).
 fn synthetic_record(spec: &RunSpec) -> RunRecord {
-    struct Collect(RunRecord);
-    impl Sink for Collect {
-        fn sample(&mut self, s: &Sample<'_>) -> std::ops::ControlFlow<()> {
-            let r = &mut self.0;
-            if r.push_modal(s.q, s.qdot, s.force).is_err() {
-                return std::ops::ControlFlow::Break(());
-            }
-            r.step.push(s.step);
-            r.t_s.push(s.t_s);
-            r.lift_n.push(s.lift_n);
-            r.moment_n_m.push(s.moment_n_m);
-            std::ops::ControlFlow::Continue(())
-        }
-    }
     let mut c = Collect(RunRecord::new(1, spec.clone(), "bench"));
     let _ = synthetic_runner().run(&Case::from_file(goland()).unwrap(), spec, &mut c);
     c.0
+}
+
+/// One real TSD run of `spec` (the production runner, one solver thread; the steady
+/// flow computed first and cached, as a worker's first run of a Mach number does):
+/// its CPU seconds (this thread) and its samples. What the synthetic stream stands for.
+fn real_run(case: &Case, spec: &RunSpec) -> (f64, usize) {
+    let runner = flutter_worker::runner::EngineRunner::new(1);
+    let run = || {
+        let mut c = Collect(RunRecord::new(1, spec.clone(), "bench"));
+        let t = thread_cpu();
+        let end = runner.run(case, spec, &mut c);
+        assert!(
+            matches!(end, Ending::Completed { .. }),
+            "the real run: {end:?}"
+        );
+        (thread_cpu() - t, c.0.len())
+    };
+    let _first = run(); // the steady flow into the cache
+    run()
+}
+
+/// Collects a run's samples into a record, as the coordinator reassembles them.
+struct Collect(RunRecord);
+
+impl Sink for Collect {
+    fn sample(&mut self, s: &Sample<'_>) -> std::ops::ControlFlow<()> {
+        let r = &mut self.0;
+        if r.push_modal(s.q, s.qdot, s.force).is_err() {
+            return std::ops::ControlFlow::Break(());
+        }
+        r.step.push(s.step);
+        r.t_s.push(s.t_s);
+        r.lift_n.push(s.lift_n);
+        r.moment_n_m.push(s.moment_n_m);
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+/// The workers' process, killed when the bench ends, a panic included (else it
+/// outlives the bench, holding its output pipe open).
+struct Child(std::process::Child);
+
+impl Drop for Child {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
 }
 
 fn goland() -> std::path::PathBuf {
@@ -318,12 +351,13 @@ fn main() {
     let spec = flutter_engine::plan::run_spec(&case, &model, machs[0], 8000.0, AeroModel::Tsd)
         .expect("a TSD spec");
     let (decode, verify, batch_bytes, append, append_cpu, fit) = parts(dir.path(), &spec);
+    let (real_cpu, real_samples) = real_run(&case, &spec);
 
     // The coordinator and the workers' process.
     let (session, endpoint) = flutter_coordinator::bus::open_loopback_peer().unwrap();
     let port: u16 = endpoint.rsplit(':').next().unwrap().parse().unwrap();
     let ex = ZenohExecutor::start(session, &case, BusOptions::new(setup.sweep_id())).unwrap();
-    let mut child = Command::new(std::env::current_exe().unwrap())
+    let child = Command::new(std::env::current_exe().unwrap())
         .env("FLUTTER_LOAD_ROLE", "workers")
         .env("FLUTTER_LOAD_ENDPOINT", &endpoint)
         .env("FLUTTER_LOAD_N", n_workers.to_string())
@@ -331,6 +365,7 @@ fn main() {
         .stdin(Stdio::null())
         .spawn()
         .expect("the workers' process");
+    let child = Child(child);
     let up = ex.wait_for_workers(n_workers, Duration::from_secs(120));
     assert_eq!(up, n_workers, "workers up");
     std::thread::sleep(Duration::from_secs(2));
@@ -366,8 +401,7 @@ fn main() {
     // pool any more) count as the process's total less that of the threads that remain.
     let (cpu1, total1, bytes1) = (cpu_by_thread(), cpu_total(), tcp_bytes(port));
     let syncs = journal.syncs();
-    let _ = child.kill();
-    let _ = child.wait();
+    drop(child);
     ex.shutdown();
     let outcomes = end.into_outcomes().expect("a finished sweep");
     let runs: usize = outcomes.iter().map(|o| o.runs.len()).sum();
@@ -481,5 +515,19 @@ fn main() {
         per(append),
         runs as f64 / syncs.max(1) as f64,
         per(append * syncs as f64 / runs as f64)
+    );
+    // The same against a real run on this machine: what a worker's run costs here
+    // against what the coordinator spends on it, so that the count does not depend on
+    // the host's speed (a slower host slows both alike).
+    println!(
+        "a real TSD run of the sweep's first spec (M {}, Q {} Pa, coarse mesh, one solver \
+         thread, its steady flow cached): {real_cpu:.2} s CPU, {real_samples} samples \
+         (the synthetic stream: {:.0}); workers of such runs one core feeds, by the measured \
+         CPU a run: {:.0}; by the runs' own CPU and the idle cost in proportion: {:.0}",
+        spec.mach,
+        spec.q_pa,
+        samples as f64 / runs as f64,
+        real_cpu / per_run,
+        1.0 / (idle_rate / n_workers as f64 + net_per_run / real_cpu)
     );
 }
