@@ -120,6 +120,22 @@ fn workers_main(endpoint: &str, n: usize) {
     }
 }
 
+/// The router's process: a Zenoh router listening on `endpoint` (what `zenohd` is,
+/// without its plugins), until killed.
+fn router_main(endpoint: &str) {
+    let cfg = NetOptions {
+        mode: Some("router".into()),
+        listen: vec![endpoint.to_string()],
+        ..Default::default()
+    }
+    .config()
+    .unwrap();
+    let _session = zenoh::open(cfg).wait().expect("the router's session");
+    loop {
+        std::thread::sleep(Duration::from_secs(3600));
+    }
+}
+
 /// CPU seconds (user + system) of this process's threads, by group.
 fn cpu_by_thread() -> BTreeMap<&'static str, f64> {
     let tick = 100.0; // USER_HZ on Linux
@@ -149,7 +165,16 @@ fn cpu_by_thread() -> BTreeMap<&'static str, f64> {
 
 /// CPU seconds (user + system) of this process, threads that ended included.
 fn cpu_total() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap();
+    stat_cpu("/proc/self/stat")
+}
+
+/// CPU seconds (user + system) of process `pid`.
+fn process_cpu(pid: u32) -> f64 {
+    stat_cpu(&format!("/proc/{pid}/stat"))
+}
+
+fn stat_cpu(path: &str) -> f64 {
+    let stat = std::fs::read_to_string(path).unwrap();
     let close = stat.rfind(')').unwrap();
     let f: Vec<&str> = stat[close + 2..].split_whitespace().collect();
     (f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap()) / 100.0
@@ -315,10 +340,14 @@ fn thread_cpu() -> f64 {
 }
 
 fn main() {
-    if std::env::var("FLUTTER_LOAD_ROLE").as_deref() == Ok("workers") {
-        let ep = std::env::var("FLUTTER_LOAD_ENDPOINT").unwrap();
-        let n: usize = std::env::var("FLUTTER_LOAD_N").unwrap().parse().unwrap();
-        return workers_main(&ep, n);
+    match std::env::var("FLUTTER_LOAD_ROLE").as_deref() {
+        Ok("workers") => {
+            let ep = std::env::var("FLUTTER_LOAD_ENDPOINT").unwrap();
+            let n: usize = std::env::var("FLUTTER_LOAD_N").unwrap().parse().unwrap();
+            return workers_main(&ep, n);
+        }
+        Ok("router") => return router_main(&std::env::var("FLUTTER_LOAD_ENDPOINT").unwrap()),
+        _ => {}
     }
     if std::env::args().any(|a| a == "--list") {
         return;
@@ -351,11 +380,57 @@ fn main() {
     let spec = flutter_engine::plan::run_spec(&case, &model, machs[0], 8000.0, AeroModel::Tsd)
         .expect("a TSD spec");
     let (decode, verify, batch_bytes, append, append_cpu, fit) = parts(dir.path(), &spec);
-    let (real_cpu, real_samples) = real_run(&case, &spec);
+    // A real run of the shipped case (the paper mesh, what a farm runs) at that point.
+    let shipped = Case::from_file(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/goland-transonic.toml"),
+    )
+    .unwrap();
+    let shipped_spec = flutter_engine::plan::run_spec(
+        &shipped,
+        &modal_model(&shipped).unwrap(),
+        machs[0],
+        8000.0,
+        AeroModel::Tsd,
+    )
+    .expect("a TSD spec of the shipped case");
+    let (real_cpu, real_samples) = real_run(&shipped, &shipped_spec);
 
-    // The coordinator and the workers' process.
-    let (session, endpoint) = flutter_coordinator::bus::open_loopback_peer().unwrap();
+    // The coordinator and the workers' process: the workers connect to the
+    // coordinator's listening peer session (`flutter sweep --listen`: the coordinator
+    // routes for its workers), or with FLUTTER_LOAD_ROUTER=1 all connect to a router in
+    // a third process (a farm's layout, deploy/README.md: `zenohd` routes, the
+    // coordinator is one more client).
+    let via_router = std::env::var("FLUTTER_LOAD_ROUTER").as_deref() == Ok("1");
+    let (session, endpoint, router) = if via_router {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .unwrap()
+            .port();
+        let ep = format!("tcp/127.0.0.1:{port}");
+        let router = Child(
+            Command::new(std::env::current_exe().unwrap())
+                .env("FLUTTER_LOAD_ROLE", "router")
+                .env("FLUTTER_LOAD_ENDPOINT", &ep)
+                .env("RUST_LOG", "error")
+                .stdin(Stdio::null())
+                .spawn()
+                .expect("the router's process"),
+        );
+        let session = (0..50)
+            .find_map(|_| {
+                std::thread::sleep(Duration::from_millis(100));
+                zenoh::open(NetOptions::client(&ep).config().unwrap())
+                    .wait()
+                    .ok()
+            })
+            .expect("the coordinator's session to the router");
+        (session, ep, Some(router))
+    } else {
+        let (s, ep) = flutter_coordinator::bus::open_loopback_peer().unwrap();
+        (s, ep, None)
+    };
     let port: u16 = endpoint.rsplit(':').next().unwrap().parse().unwrap();
+    let router_pid = router.as_ref().map(|r| r.0.id());
     let ex = ZenohExecutor::start(session, &case, BusOptions::new(setup.sweep_id())).unwrap();
     let child = Command::new(std::env::current_exe().unwrap())
         .env("FLUTTER_LOAD_ROLE", "workers")
@@ -385,6 +460,7 @@ fn main() {
         tcp_bytes(port),
         Instant::now(),
     );
+    let router0 = router_pid.map(process_cpu);
     let mut ex = ex;
     let end = run_sweep(
         &setup,
@@ -400,8 +476,10 @@ fn main() {
     // Threads that ended during the sweep (none is expected: the driver has no fit
     // pool any more) count as the process's total less that of the threads that remain.
     let (cpu1, total1, bytes1) = (cpu_by_thread(), cpu_total(), tcp_bytes(port));
+    let router_cpu = router_pid.map(process_cpu).zip(router0).map(|(b, a)| b - a);
     let syncs = journal.syncs();
     drop(child);
+    drop(router);
     ex.shutdown();
     let outcomes = end.into_outcomes().expect("a finished sweep");
     let runs: usize = outcomes.iter().map(|o| o.runs.len()).sum();
@@ -439,22 +517,37 @@ fn main() {
         runs as f64 / wall
     );
     println!(
-        "coordinator CPU {total:.2} s: {:.2} ms a run",
-        1e3 * per_run
+        "coordinator CPU {total:.2} s: {:.2} ms a run ({})",
+        1e3 * per_run,
+        if via_router {
+            "a client of a router in another process"
+        } else {
+            "the workers' listening peer: it routes for them"
+        }
     );
+    if let Some(r) = router_cpu {
+        println!(
+            "the router's CPU (not the coordinator's): {r:.2} s, {:.2} ms a run",
+            1e3 * r / runs as f64
+        );
+    }
     for (k, v) in &cpu {
         println!(
             "  {k:<24} {v:7.2} s  {:7.3} ms a run",
             1e3 * v / runs as f64
         );
     }
-    println!(
-        "bus bytes at the coordinator: {:.0} received and {:.0} sent a run ({:.1} MB in, {:.1} MB out)",
-        recv as f64 / runs as f64,
-        sent as f64 / runs as f64,
-        recv as f64 / 1e6,
-        sent as f64 / 1e6
-    );
+    // Through a router, the sockets on `port` are the router's, every worker's
+    // included: the coordinator's own bytes are not told apart there.
+    if !via_router {
+        println!(
+            "bus bytes at the coordinator: {:.0} received and {:.0} sent a run ({:.1} MB in, {:.1} MB out)",
+            recv as f64 / runs as f64,
+            sent as f64 / runs as f64,
+            recv as f64 / 1e6,
+            sent as f64 / 1e6
+        );
+    }
     println!(
         "parts alone (medians, CPU): decode of a sealed batch of 256 samples ({batch_bytes} B) \
          {:.1} us, its seal verified {:.1} us; journal append + fsync of a run {:.2} ms \
@@ -520,12 +613,13 @@ fn main() {
     // against what the coordinator spends on it, so that the count does not depend on
     // the host's speed (a slower host slows both alike).
     println!(
-        "a real TSD run of the sweep's first spec (M {}, Q {} Pa, coarse mesh, one solver \
-         thread, its steady flow cached): {real_cpu:.2} s CPU, {real_samples} samples \
+        "a real TSD run of cases/goland-transonic.toml at the sweep's first point (M {}, \
+         Q {} Pa, its paper mesh, one solver thread, its steady flow cached): \
+         {real_cpu:.2} s CPU, {real_samples} samples \
          (the synthetic stream: {:.0}); workers of such runs one core feeds, by the measured \
          CPU a run: {:.0}; by the runs' own CPU and the idle cost in proportion: {:.0}",
-        spec.mach,
-        spec.q_pa,
+        shipped_spec.mach,
+        shipped_spec.q_pa,
         samples as f64 / runs as f64,
         real_cpu / per_run,
         1.0 / (idle_rate / n_workers as f64 + net_per_run / real_cpu)
