@@ -96,6 +96,13 @@ fn synthetic_runner() -> Arc<dyn Runner> {
 /// `endpoint`, until killed.
 fn workers_main(endpoint: &str, n: usize) {
     let runner = synthetic_runner();
+    // FLUTTER_LOAD_SURFACE_EVERY=0: no surface publisher (the worker's default declares
+    // one a slot and sweep, with a liveliness token and a cache queryable; the synthetic
+    // runner publishes no frame on it).
+    let surface_every = std::env::var("FLUTTER_LOAD_SURFACE_EVERY")
+        .ok()
+        .map(|v| v.parse().expect("FLUTTER_LOAD_SURFACE_EVERY"))
+        .unwrap_or(WorkerOptions::default().surface_every);
     let mut ws = Vec::new();
     for i in 0..n {
         let s = zenoh::open(NetOptions::client(endpoint).config().unwrap())
@@ -108,6 +115,7 @@ fn workers_main(endpoint: &str, n: usize) {
                 WorkerOptions {
                     id: Some(format!("load-{i}")),
                     slots: 1,
+                    surface_every,
                     ..WorkerOptions::default()
                 },
             )

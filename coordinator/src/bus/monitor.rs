@@ -342,9 +342,11 @@ pub fn run_monitor(
 
 /// Subscribes to the surface frames on `key` (one run's, one sweep's or every sweep's)
 /// with zenoh-ext's history of one frame per publisher, so that a monitor joining
-/// mid-run gets each run's latest frame at once; each decoded frame goes to `on_frame`,
-/// an undecodable one is logged. The one surface subscriber of the `flutter monitor`
-/// loop and of the dashboard's feed.
+/// mid-run gets each run's latest frame at once (publishers that appear later are
+/// received live: they declare no detection token, see the worker's
+/// `declare_surface`); each decoded frame goes to `on_frame`, an undecodable one is
+/// logged. The one surface subscriber of the `flutter monitor` loop and of the
+/// dashboard's feed.
 pub fn subscribe_surfaces(
     session: &Session,
     key: String,
@@ -352,11 +354,7 @@ pub fn subscribe_surfaces(
 ) -> anyhow::Result<zenoh_ext::AdvancedSubscriber<()>> {
     session
         .declare_subscriber(key)
-        .history(
-            HistoryConfig::default()
-                .max_samples(1)
-                .detect_late_publishers(),
-        )
+        .history(HistoryConfig::default().max_samples(1))
         .callback(
             move |s| match codec::decode_surface_frame(&s.payload().to_bytes()) {
                 Ok(f) => on_frame(f),

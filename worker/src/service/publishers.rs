@@ -86,12 +86,16 @@ fn declare_surface(sh: &Shared, job: &Job, slot: usize) -> Option<AdvancedPublis
         // Sequence numbers (not timestamps, which would need the session's
         // timestamping on); a monitor that misses frames just draws the next.
         .sample_miss_detection(MissDetectionConfig::default())
+        // The last frame cached: a monitor subscribing mid-run gets it at once (its
+        // history query). No publisher detection: its liveliness token, one a slot and
+        // sweep, is propagated to every client, and with 512 workers it stalled a sweep
+        // for two minutes (bench/coordinator.md); a monitor that subscribed before the
+        // publisher appeared receives its frames live anyway.
         .cache(
             CacheConfig::default()
                 .max_samples(1)
                 .replies_config(replies),
         )
-        .publisher_detection()
         .wait();
     match declared {
         Ok(p) => Some(p),
