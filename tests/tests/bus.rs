@@ -561,6 +561,25 @@ fn tsd_runs_stream_surface_frames_and_late_monitors_get_the_latest() {
         frames.push(f);
     }
     let seen = frames.last().unwrap().step;
+    // The publisher declares no liveliness token (zenoh-ext's publisher detection, under
+    // `<key>/@adv/pub/...`): one a slot and sweep, they stalled a 512-worker sweep
+    // (bench/coordinator.md). Its cache's queryable is what serves late monitors.
+    let tokens = s1
+        .liveliness()
+        .get(format!("{}/@adv/**", keys::surface_all(&sweep)))
+        .timeout(Duration::from_secs(2))
+        .wait()
+        .expect("a liveliness query");
+    let mut token_keys = Vec::new();
+    while let Ok(r) = tokens.recv() {
+        if let Ok(s) = r.result() {
+            token_keys.push(s.key_expr().to_string());
+        }
+    }
+    assert!(
+        token_keys.is_empty(),
+        "the surface publisher declared detection tokens: {token_keys:?}"
+    );
     let t_join = Instant::now();
     let s2 = client_session(&ep);
     let (tx2, rx2) = std::sync::mpsc::channel::<(Box<SurfaceFrame>, Duration)>();
