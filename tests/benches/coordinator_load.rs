@@ -138,6 +138,10 @@ fn router_main(endpoint: &str) {
     }
     .config()
     .unwrap();
+    // As deploy/router.json5: Zenoh's default admits 1,000 sessions.
+    let mut cfg = cfg;
+    cfg.insert_json5("transport/unicast/max_sessions", "4096")
+        .expect("max_sessions");
     let _session = zenoh::open(cfg).wait().expect("the router's session");
     loop {
         std::thread::sleep(Duration::from_secs(3600));

@@ -311,3 +311,26 @@ fn the_slurm_campaign_array_runs_a_coordinator_task_and_worker_tasks_sized_by_th
     assert_eq!(cancelled.trim(), "4343_[1-2]", "{log}");
     drop((w1, w2, router));
 }
+
+/// The shipped Zenoh configurations load as Zenoh reads them, and the router's admits a
+/// farm: Zenoh's default `transport/unicast/max_sessions` is 1,000, and every worker
+/// process, the coordinator and each monitor hold one (1,024 workers behind a default
+/// router were refused: bench/coordinator.md).
+#[test]
+fn the_zenoh_configurations_load_and_the_router_admits_a_farm() {
+    for f in [
+        "deploy/router.json5",
+        "deploy/client.json5",
+        "deploy/peer-coordinator.json5",
+    ] {
+        zenoh::Config::from_file(repo().join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    }
+    let router = zenoh::Config::from_file(repo().join("deploy/router.json5")).unwrap();
+    assert_eq!(router.get_json("mode").unwrap(), "\"router\"");
+    let max: usize = router
+        .get_json("transport/unicast/max_sessions")
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(max >= 4096, "deploy/router.json5 admits {max} sessions");
+}
