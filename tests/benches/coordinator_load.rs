@@ -443,7 +443,13 @@ fn main() {
     };
     let port: u16 = endpoint.rsplit(':').next().unwrap().parse().unwrap();
     let router_pid = router.as_ref().map(|r| r.0.id());
-    let ex = ZenohExecutor::start(session, &case, BusOptions::new(setup.sweep_id())).unwrap();
+    let mut bus_opts = BusOptions::new(setup.sweep_id());
+    // FLUTTER_LOAD_STALL_S: the lease core's stall timeout (default BusOptions', 120 s):
+    // how long a leased run may stay silent before it is revoked and run again.
+    if let Ok(v) = std::env::var("FLUTTER_LOAD_STALL_S") {
+        bus_opts.stall_timeout = Duration::from_secs(v.parse().expect("FLUTTER_LOAD_STALL_S"));
+    }
+    let ex = ZenohExecutor::start(session, &case, bus_opts).unwrap();
     let child = Command::new(std::env::current_exe().unwrap())
         .env("FLUTTER_LOAD_ROLE", "workers")
         .env("FLUTTER_LOAD_ENDPOINT", &endpoint)

@@ -562,7 +562,7 @@ fn tsd_runs_stream_surface_frames_and_late_monitors_get_the_latest() {
     }
     let seen = frames.last().unwrap().step;
     // The publisher declares no liveliness token (zenoh-ext's publisher detection, under
-    // `<key>/@adv/pub/...`): one a slot and sweep, they stalled a 512-worker sweep
+    // `<key>/@adv/pub/...`): one a slot and sweep, each is propagated to every client
     // (bench/coordinator.md). Its cache's queryable is what serves late monitors.
     let tokens = s1
         .liveliness()

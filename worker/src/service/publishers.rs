@@ -88,9 +88,9 @@ fn declare_surface(sh: &Shared, job: &Job, slot: usize) -> Option<AdvancedPublis
         .sample_miss_detection(MissDetectionConfig::default())
         // The last frame cached: a monitor subscribing mid-run gets it at once (its
         // history query). No publisher detection: its liveliness token, one a slot and
-        // sweep, is propagated to every client, and with 512 workers it stalled a sweep
-        // for two minutes (bench/coordinator.md); a monitor that subscribed before the
-        // publisher appeared receives its frames live anyway.
+        // sweep, is propagated to every client (O(workers) each: bench/coordinator.md),
+        // and a monitor that subscribed before the publisher appeared receives its
+        // frames live anyway.
         .cache(
             CacheConfig::default()
                 .max_samples(1)
