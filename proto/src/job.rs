@@ -93,9 +93,4 @@ impl RunSpec {
     pub fn density_kg_m3(&self) -> f64 {
         2.0 * self.q_pa / (self.velocity_m_s * self.velocity_m_s)
     }
-    /// The samples of the run if it goes to its last step: step 0 and every
-    /// `sample_stride`-th step after it (fewer if it stops early).
-    pub fn planned_samples(&self) -> u64 {
-        self.steps / u64::from(self.sample_stride.max(1)) + 1
-    }
 }

@@ -98,18 +98,6 @@ impl RunRecord {
             outcome: RunOutcome::Completed,
         }
     }
-    /// Room for `samples` more samples of `modes` modes in every column, so that a
-    /// record reassembled batch by batch is allocated once, not grown by doubling
-    /// (each growth a copy and fresh pages: bench/coordinator.md).
-    pub fn reserve(&mut self, samples: usize, modes: usize) {
-        for v in [&mut self.t_s, &mut self.lift_n, &mut self.moment_n_m] {
-            v.reserve(samples);
-        }
-        self.step.reserve(samples);
-        for m in [&mut self.q, &mut self.qdot, &mut self.force] {
-            m.values.reserve(samples * modes);
-        }
-    }
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t_s.len()

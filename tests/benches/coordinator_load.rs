@@ -33,7 +33,9 @@ use flutter_proto::codec;
 use flutter_proto::record::JournalEntry;
 use flutter_proto::wire::{Ending, LeaseSecret, Message, SampleBatch};
 use flutter_proto::{AeroModel, Case, RunRecord, RunSpec};
-use flutter_tests::{coarse_goland_transonic, TempDir};
+use flutter_tests::{
+    client_session, coarse_goland_transonic, free_endpoint, listening_peer, spawn_router, TempDir,
+};
 use flutter_worker::{NetOptions, Runner, Worker, WorkerOptions};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -123,26 +125,6 @@ fn workers_main(endpoint: &str, n: usize) {
         );
     }
     eprintln!("{n} workers up");
-    loop {
-        std::thread::sleep(Duration::from_secs(3600));
-    }
-}
-
-/// The router's process: a Zenoh router listening on `endpoint` (what `zenohd` is,
-/// without its plugins), until killed.
-fn router_main(endpoint: &str) {
-    let cfg = NetOptions {
-        mode: Some("router".into()),
-        listen: vec![endpoint.to_string()],
-        ..Default::default()
-    }
-    .config()
-    .unwrap();
-    // As deploy/router.json5: Zenoh's default admits 1,000 sessions.
-    let mut cfg = cfg;
-    cfg.insert_json5("transport/unicast/max_sessions", "4096")
-        .expect("max_sessions");
-    let _session = zenoh::open(cfg).wait().expect("the router's session");
     loop {
         std::thread::sleep(Duration::from_secs(3600));
     }
@@ -352,14 +334,10 @@ fn thread_cpu() -> f64 {
 }
 
 fn main() {
-    match std::env::var("FLUTTER_LOAD_ROLE").as_deref() {
-        Ok("workers") => {
-            let ep = std::env::var("FLUTTER_LOAD_ENDPOINT").unwrap();
-            let n: usize = std::env::var("FLUTTER_LOAD_N").unwrap().parse().unwrap();
-            return workers_main(&ep, n);
-        }
-        Ok("router") => return router_main(&std::env::var("FLUTTER_LOAD_ENDPOINT").unwrap()),
-        _ => {}
+    if std::env::var("FLUTTER_LOAD_ROLE").as_deref() == Ok("workers") {
+        let ep = std::env::var("FLUTTER_LOAD_ENDPOINT").unwrap();
+        let n: usize = std::env::var("FLUTTER_LOAD_N").unwrap().parse().unwrap();
+        return workers_main(&ep, n);
     }
     if std::env::args().any(|a| a == "--list") {
         return;
@@ -414,35 +392,15 @@ fn main() {
     // coordinator is one more client).
     let via_router = std::env::var("FLUTTER_LOAD_ROUTER").as_deref() == Ok("1");
     let (session, endpoint, router) = if via_router {
-        let port = std::net::TcpListener::bind("127.0.0.1:0")
-            .and_then(|l| l.local_addr())
-            .unwrap()
-            .port();
-        let ep = format!("tcp/127.0.0.1:{port}");
-        let router = Child(
-            Command::new(std::env::current_exe().unwrap())
-                .env("FLUTTER_LOAD_ROLE", "router")
-                .env("FLUTTER_LOAD_ENDPOINT", &ep)
-                .env("RUST_LOG", "error")
-                .stdin(Stdio::null())
-                .spawn()
-                .expect("the router's process"),
-        );
-        let session = (0..50)
-            .find_map(|_| {
-                std::thread::sleep(Duration::from_millis(100));
-                zenoh::open(NetOptions::client(&ep).config().unwrap())
-                    .wait()
-                    .ok()
-            })
-            .expect("the coordinator's session to the router");
-        (session, ep, Some(router))
+        let ep = free_endpoint();
+        let router = spawn_router(&ep, Duration::from_secs(30));
+        (client_session(&ep), ep, Some(router))
     } else {
-        let (s, ep) = flutter_coordinator::bus::open_loopback_peer().unwrap();
+        let (s, ep) = listening_peer();
         (s, ep, None)
     };
     let port: u16 = endpoint.rsplit(':').next().unwrap().parse().unwrap();
-    let router_pid = router.as_ref().map(|r| r.0.id());
+    let router_pid = router.as_ref().map(|r| r.id());
     let mut bus_opts = BusOptions::new(setup.sweep_id());
     // FLUTTER_LOAD_STALL_S: the lease core's stall timeout (default BusOptions', 120 s):
     // how long a leased run may stay silent before it is revoked and run again.

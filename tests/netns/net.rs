@@ -28,6 +28,15 @@ fn router(endpoint: &str) -> Result<(), String> {
     }
     .config()
     .map_err(|e| e.to_string())?;
+    // deploy/router.json5's session limit (Zenoh's default, 1,000, refuses a big farm's
+    // sessions: the coordinator_load bench runs 1,024 workers through this router).
+    let mut cfg = cfg;
+    let deploy = concat!(env!("CARGO_MANIFEST_DIR"), "/../deploy/router.json5");
+    let max_sessions = zenoh::Config::from_file(deploy)
+        .and_then(|c| c.get_json("transport/unicast/max_sessions"))
+        .map_err(|e| format!("{deploy}: {e}"))?;
+    cfg.insert_json5("transport/unicast/max_sessions", &max_sessions)
+        .map_err(|e| e.to_string())?;
     let _session = zenoh::open(cfg)
         .wait()
         .map_err(|e| format!("router on {endpoint}: {e}"))?;

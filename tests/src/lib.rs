@@ -98,6 +98,19 @@ pub fn free_endpoint() -> String {
     format!("tcp/127.0.0.1:{port}")
 }
 
+/// A Zenoh router listening on `endpoint` (`harness-net router`: what `zenohd -c
+/// deploy/router.json5` is, with that file's session limit), up once it says so.
+pub fn spawn_router(endpoint: &str, timeout: Duration) -> Proc {
+    let r = Proc::spawn(
+        "router",
+        &bin_path("net"),
+        &["router", endpoint],
+        &[("RUST_LOG", "warn")],
+    );
+    r.wait_for_stderr("router listening", timeout);
+    r
+}
+
 /// A peer session listening on a free loopback port (scouting off) and its endpoint.
 pub fn listening_peer() -> (Session, String) {
     flutter_coordinator::bus::open_loopback_peer().expect("a loopback peer session")

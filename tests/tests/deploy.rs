@@ -248,13 +248,7 @@ fn the_slurm_campaign_array_runs_a_coordinator_task_and_worker_tasks_sized_by_th
     let (case, _) = small_goland(tmp.path(), 4.0, 24, &machs);
     let out_dir = tmp.path().join("out");
     let router_ep = free_endpoint();
-    let router = Proc::spawn(
-        "router",
-        &bin_path("net"),
-        &["router", &router_ep],
-        &[("RUST_LOG", "warn")],
-    );
-    router.wait_for_stderr("router listening", Duration::from_secs(20));
+    let router = spawn_router(&router_ep, Duration::from_secs(20));
     let worker = bin_path("flutter-worker");
     let task = |n: &str, cpus: &str, cmd: &[&str]| {
         let mut args = vec![script.to_str().unwrap(), router_ep.as_str(), "--"];

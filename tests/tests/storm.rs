@@ -135,14 +135,7 @@ struct Farm {
 
 impl Farm {
     fn start_router(&mut self) {
-        let r = Proc::spawn(
-            "router",
-            &bin_path("net"),
-            &["router", &self.router_ep],
-            &[("RUST_LOG", "warn")],
-        );
-        r.wait_for_stderr("router listening", Duration::from_secs(30));
-        self.router = Some(r);
+        self.router = Some(spawn_router(&self.router_ep, Duration::from_secs(30)));
     }
     fn start_coordinator(&mut self) {
         self.coords_started += 1;

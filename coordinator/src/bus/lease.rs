@@ -653,7 +653,7 @@ impl<B: Bus> Core<B> {
                 last_heard: now,
                 next_seq: 0,
                 pending: BTreeMap::new(),
-                record: reserved_record(id, &j.ticket.spec, &h.claim.worker),
+                record: RunRecord::new(id, j.ticket.spec.clone(), h.claim.worker.clone()),
                 step: 0,
                 total_steps: j.ticket.spec.steps,
                 latest_q: j.ticket.spec.initial_q.clone(),
@@ -1049,19 +1049,6 @@ impl<B: Bus> Core<B> {
     }
 }
 
-/// Samples a lease's record is allocated for at most before its first batch: the
-/// samples a TSD run emits are about a thousand (bench/boundary-tsd.md), and a spec
-/// planning more grows its record as it goes.
-const RESERVED_SAMPLES: u64 = 8192;
-
-/// The empty record of a run just leased, with room for its planned samples.
-fn reserved_record(job_id: u64, spec: &flutter_proto::RunSpec, worker: &str) -> RunRecord {
-    let mut r = RunRecord::new(job_id, spec.clone(), worker);
-    let samples = spec.planned_samples().min(RESERVED_SAMPLES) as usize;
-    r.reserve(samples, spec.initial_q.len());
-    r
-}
-
 /// The delay before re-queueing a job lost `lost` times: none after the first loss,
 /// then `base`, 2 `base`, 4 `base`, ... up to `max`.
 fn retry_delay(lost: u32, base: Duration, max: Duration) -> Duration {
@@ -1176,43 +1163,6 @@ mod tests {
             other => panic!("claim 1 answered with {other:?}"),
         };
         (core, bus, done_rx, job)
-    }
-
-    /// A leased run's record is allocated for its planned samples when the lease is
-    /// made: its batches, out of order too, are reassembled in place, with no growth.
-    #[test]
-    fn a_leased_record_is_allocated_once() {
-        let (mut core, _bus, _done_rx, job) = leased();
-        let lease = |core: &mut Core<Arc<Recorder>>| match &mut core.jobs.get_mut(&3).unwrap().state
-        {
-            JobState::Leased(l) => (
-                l.record.t_s.as_ptr(),
-                l.record.q.as_flat().as_ptr(),
-                l.record.len(),
-            ),
-            _ => panic!("job 3 is not leased"),
-        };
-        let planned = spec().planned_samples();
-        assert_eq!(planned, 11, "steps 10, stride 1: steps 0 to 10");
-        let before = lease(&mut core);
-        // Two batches of the planned 11 samples, the second first.
-        let batch = |seq: u32, steps: std::ops::Range<u64>| {
-            let mut b = SampleBatch::new(job.job_id, job.attempt, seq, 2);
-            for s in steps {
-                let v = [s as f64, 0.0];
-                b.push(s, s as f64 * 1e-3, &v, &v, &v, 0.0, 0.0);
-            }
-            b
-        };
-        core.handle(Event::Stream(StreamMessage::Batch(batch(1, 6..11))));
-        core.handle(Event::Stream(StreamMessage::Batch(batch(0, 0..6))));
-        let after = lease(&mut core);
-        assert_eq!(after.2, 11, "all 11 samples reassembled");
-        assert_eq!(
-            (after.0, after.1),
-            (before.0, before.1),
-            "the columns moved: grown, not reserved"
-        );
     }
 
     /// The stream callbacks' seal check follows the lease: a frame sealed with the
